@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.16)
+project(bvh VERSION 0.1.0 LANGUAGES CXX)
+
+# Header-only library: the INTERFACE target carries the include path, C++17 and GLM.
+include(GNUInstallDirs)
+find_package(glm REQUIRED)
+find_package(Threads REQUIRED)
+
+add_library(bvh INTERFACE)
+add_library(bvh::bvh ALIAS bvh)
+target_include_directories(bvh INTERFACE
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Consumers inherit cxx_std_17 (CXX_STANDARD on an INTERFACE target would not propagate).
+target_compile_features(bvh INTERFACE cxx_std_17)
+target_link_libraries(bvh INTERFACE glm::glm Threads::Threads)
+
+include(CMakePackageConfigHelpers)
+install(TARGETS bvh EXPORT bvhTargets)
+install(DIRECTORY include/bvh DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT bvhTargets NAMESPACE bvh:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
+configure_package_config_file(cmake/bvhConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake
+    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bvhConfigVersion.cmake
+    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/bvhConfigVersion.cmake
+    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
+
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+    set(BVH_TOP_LEVEL ON)
+else()
+    set(BVH_TOP_LEVEL OFF)
+endif()
+option(BVH_BUILD_TESTS "Build the unit tests" ${BVH_TOP_LEVEL})
+option(BVH_BUILD_EXAMPLES "Build the example programs" ${BVH_TOP_LEVEL})
+option(BVH_BUILD_BENCH "Build the benchmarks" ${BVH_TOP_LEVEL})
+option(BVH_WERROR "Treat warnings as errors" OFF)
+
+if(BVH_TOP_LEVEL)
+    add_compile_options(-Wall -Wextra -Wpedantic)
+    if(BVH_WERROR)
+        add_compile_options(-Werror)
+    endif()
+endif()
+
+if(BVH_BUILD_TESTS)
+    enable_testing()
+    add_subdirectory(tests)
+endif()
+if(BVH_BUILD_EXAMPLES AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt)
+    add_subdirectory(examples)
+endif()
+if(BVH_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+    add_subdirectory(bench)
+endif()

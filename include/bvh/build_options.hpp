@@ -1,0 +1,25 @@
+#pragma once
+/// \file build_options.hpp
+/// What a user can tune about building a tree.
+
+#include <cstddef>
+
+namespace bvh {
+
+/// Options of Bvh construction. The defaults suit triangle meshes.
+struct BuildOptions {
+    /// Worker threads; 0 = all hardware threads. The tree is the same for every value.
+    std::size_t threads = 0;
+    /// SAH cost of visiting an inner node, relative to intersection_cost.
+    double traversal_cost = 1.0;
+    /// SAH cost of testing one primitive.
+    double intersection_cost = 1.0;
+    /// Subtrees smaller than this are built on the thread that reached them.
+    std::size_t parallel_threshold = 4096;
+    /// Depth no leaf exceeds. Near it the builder switches to median splits, which
+    /// halve the count, so pathological inputs (e.g. exponentially spaced triangles under
+    /// the midpoint split) cannot deepen the tree past the traversal stack. 1..64.
+    std::size_t max_depth = 64;
+};
+
+}  // namespace bvh

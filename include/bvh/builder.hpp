@@ -1,0 +1,165 @@
+#pragma once
+/// \file builder.hpp
+/// Top-down construction: asks the split policy for each node's split, enforces the leaf cap
+/// and the depth bound, falls back to a median split, and builds large subtrees in parallel
+/// without changing the result.
+
+#include <algorithm>
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <exception>
+#include <thread>
+#include <vector>
+
+#include "bvh/build_options.hpp"
+#include "bvh/node.hpp"
+#include "bvh/split/split.hpp"
+
+namespace bvh::detail {
+
+/// Levels of halving needed before `count` primitives fit in leaves of `max_leaf_size`.
+constexpr std::size_t levels_to_leaves(std::size_t count, std::size_t max_leaf_size) {
+    std::size_t levels = 0;
+    for (std::size_t capacity = max_leaf_size; capacity < count; capacity *= 2) ++levels;
+    return levels;
+}
+
+template <class T, class Policy, std::size_t MaxLeafSize>
+class Builder {
+public:
+    using Ref = PrimitiveRef<T>;
+    using Node = BvhNode<T>;
+
+    /// Reorders `refs` into leaf order and returns the nodes, root first.
+    static std::vector<Node> build(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy) {
+        std::vector<Node> nodes;
+        if (refs.empty()) return nodes;
+        Builder builder(refs, options, policy);
+        nodes.reserve(2 * (refs.size() / MaxLeafSize) + 1);
+        nodes.emplace_back();
+        builder.build_node(nodes, 0, 0, refs.size(), 0);
+        return nodes;
+    }
+
+private:
+    Builder(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy)
+        : refs_(refs), options_(options), policy_(policy) {
+        const std::size_t hardware = std::max(1u, std::thread::hardware_concurrency());
+        spare_threads_ = (options.threads == 0 ? hardware : options.threads) - 1;
+        // The invariant depth + levels_to_leaves(count) <= max_depth holds at the root and is
+        // kept by every split, so no leaf is deeper than max_depth (<= 64, the traversal stack).
+        max_depth_ = std::clamp<std::size_t>(options.max_depth, levels_to_leaves(refs.size(), MaxLeafSize), 64);
+    }
+
+    void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
+                    std::size_t depth) {
+        Aabb<T> bounds, centroid_bounds;
+        for (std::size_t i = begin; i < end; ++i) {
+            bounds.extend(refs_[i].bounds);
+            centroid_bounds.extend(refs_[i].centroid);
+        }
+        nodes[node].bounds = bounds;
+        const std::size_t count = end - begin;
+        const auto make_leaf = [&] {
+            nodes[node].index = std::uint32_t(begin);
+            nodes[node].count = std::uint32_t(count);
+        };
+        if (count == 1) return make_leaf();
+
+        std::size_t left_count = 0;
+        const bool at_depth_limit = depth + levels_to_leaves(count, MaxLeafSize) >= max_depth_;
+        if (at_depth_limit) {
+            if (count <= MaxLeafSize) return make_leaf();
+        } else {
+            SplitTask<T> task{refs_.data() + begin, refs_.data() + end, bounds, centroid_bounds,
+                              depth,                MaxLeafSize,         options_};
+            const auto split = policy_(task);
+            if (split) left_count = split->left_count ? split->left_count : partition(begin, end, *split);
+            if (left_count == 0 || left_count >= count) {
+                left_count = 0;
+                if (count <= MaxLeafSize) return make_leaf();  // no usable split, and a leaf is allowed
+            }
+        }
+        if (left_count == 0) left_count = median_split(begin, end, centroid_bounds);
+
+        const auto first_child = std::uint32_t(nodes.size());
+        nodes[node].index = first_child;
+        nodes[node].count = 0;
+        nodes.emplace_back();
+        nodes.emplace_back();
+        const std::size_t middle = begin + left_count;
+        if (end - middle >= options_.parallel_threshold && acquire_thread()) {
+            build_in_parallel(nodes, first_child, begin, middle, end, depth + 1);
+        } else {
+            build_node(nodes, first_child, begin, middle, depth + 1);
+            build_node(nodes, first_child + 1, middle, end, depth + 1);
+        }
+    }
+
+    /// Builds the right subtree on another thread into nodes of its own, then appends them
+    /// after the left subtree's: the same depth-first layout as the serial build.
+    void build_in_parallel(std::vector<Node>& nodes, std::uint32_t left, std::size_t begin, std::size_t middle,
+                           std::size_t end, std::size_t depth) {
+        std::vector<Node> right_nodes(1);
+        right_nodes.reserve(2 * ((end - middle) / MaxLeafSize) + 1);
+        std::exception_ptr failure;
+        std::thread worker([&] {
+            try {
+                build_node(right_nodes, 0, middle, end, depth);
+            } catch (...) {
+                failure = std::current_exception();
+            }
+            spare_threads_.fetch_add(1);
+        });
+        try {
+            build_node(nodes, left, begin, middle, depth);
+        } catch (...) {
+            worker.join();
+            throw;
+        }
+        worker.join();
+        if (failure) std::rethrow_exception(failure);
+        const auto base = std::uint32_t(nodes.size());
+        const auto relocate = [base](Node n) {
+            if (!n.is_leaf()) n.index = base + n.index - 1;  // local index 0 is the subtree root
+            return n;
+        };
+        nodes[left + 1] = relocate(right_nodes[0]);
+        for (std::size_t i = 1; i < right_nodes.size(); ++i) nodes.push_back(relocate(right_nodes[i]));
+    }
+
+    bool acquire_thread() {
+        std::size_t spare = spare_threads_.load();
+        while (spare > 0)
+            if (spare_threads_.compare_exchange_weak(spare, spare - 1)) return true;
+        return false;
+    }
+
+    std::size_t partition(std::size_t begin, std::size_t end, const Split<T>& split) {
+        const auto* middle = std::partition(refs_.data() + begin, refs_.data() + end, [&](const Ref& ref) {
+            return ref.centroid[split.axis] < split.position;
+        });
+        return std::size_t(middle - (refs_.data() + begin));
+    }
+
+    /// Half of the primitives each side along the longest centroid axis; by input index when
+    /// all centroids coincide. Always leaves both sides non-empty (count >= 2).
+    std::size_t median_split(std::size_t begin, std::size_t end, const Aabb<T>& centroid_bounds) {
+        const int axis = centroid_bounds.largest_axis();
+        Ref* first = refs_.data() + begin;
+        Ref* middle = first + (end - begin) / 2;
+        std::nth_element(first, middle, refs_.data() + end, [axis](const Ref& a, const Ref& b) {
+            return a.centroid[axis] < b.centroid[axis] || (a.centroid[axis] == b.centroid[axis] && a.index < b.index);
+        });
+        return (end - begin) / 2;
+    }
+
+    std::vector<Ref>& refs_;
+    const BuildOptions& options_;
+    const Policy& policy_;
+    std::atomic<std::size_t> spare_threads_{0};
+    std::size_t max_depth_ = 64;
+};
+
+}  // namespace bvh::detail

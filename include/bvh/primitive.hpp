@@ -1,0 +1,72 @@
+#pragma once
+/// \file primitive.hpp
+/// The Primitive concept, checked with static_asserts that name what is missing.
+///
+/// A Primitive is any type with
+///   using Scalar = float or double;
+///   Aabb<Scalar> bounds() const;      // encloses the primitive
+///   Vec3<Scalar> centroid() const;    // a representative point inside bounds(), used to split
+/// and, for the built-in ray queries only,
+///   std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const;
+/// A primitive may also offer intersect(const WatertightRay<Scalar>&) (as Triangle does) to
+/// reuse the ray set-up across a traversal.
+
+#include <optional>
+#include <type_traits>
+#include <utility>
+
+#include "bvh/aabb.hpp"
+#include "bvh/hit.hpp"
+#include "bvh/ray.hpp"
+#include "bvh/watertight.hpp"
+
+namespace bvh {
+namespace detail {
+
+template <class, class = void>
+struct has_scalar : std::false_type {};
+template <class P>
+struct has_scalar<P, std::void_t<typename P::Scalar>> : std::true_type {};
+
+template <class, class = void>
+struct has_bounds : std::false_type {};
+template <class P>
+struct has_bounds<P, std::void_t<decltype(std::declval<const P&>().bounds())>>
+    : std::is_convertible<decltype(std::declval<const P&>().bounds()), Aabb<typename P::Scalar>> {};
+
+template <class, class = void>
+struct has_centroid : std::false_type {};
+template <class P>
+struct has_centroid<P, std::void_t<decltype(std::declval<const P&>().centroid())>>
+    : std::is_convertible<decltype(std::declval<const P&>().centroid()), Vec3<typename P::Scalar>> {};
+
+template <class P, class R, class = void>
+struct has_intersect_with : std::false_type {};
+template <class P, class R>
+struct has_intersect_with<P, R, std::void_t<decltype(std::declval<const P&>().intersect(std::declval<const R&>()))>>
+    : std::is_convertible<decltype(std::declval<const P&>().intersect(std::declval<const R&>())),
+                          std::optional<Hit<typename P::Scalar>>> {};
+
+}  // namespace detail
+
+/// Checks that `P` can be stored in a Bvh; fails to compile with a message naming what is missing.
+template <class P>
+constexpr bool check_primitive() {
+    static_assert(detail::has_scalar<P>::value, "Primitive needs a member type 'Scalar' (float or double)");
+    if constexpr (detail::has_scalar<P>::value) {
+        static_assert(std::is_floating_point_v<typename P::Scalar>, "Primitive::Scalar must be float or double");
+        static_assert(detail::has_bounds<P>::value, "Primitive needs 'Aabb<Scalar> bounds() const'");
+        static_assert(detail::has_centroid<P>::value, "Primitive needs 'Vec3<Scalar> centroid() const'");
+    }
+    return true;
+}
+
+/// True when `P` answers ray queries: intersect(const Ray<Scalar>&) -> std::optional<Hit<Scalar>>.
+template <class P>
+constexpr bool is_ray_intersectable_v = detail::has_intersect_with<P, Ray<typename P::Scalar>>::value;
+
+/// True when `P` accepts a ray prepared once per traversal (WatertightRay).
+template <class P>
+constexpr bool has_prepared_intersect_v = detail::has_intersect_with<P, WatertightRay<typename P::Scalar>>::value;
+
+}  // namespace bvh

@@ -1,0 +1,63 @@
+#pragma once
+/// \file split/split.hpp
+/// The split policy interface: what the builder hands a policy and what it gets back.
+///
+/// A split policy is a copyable type with
+///   template <class T> std::optional<Split<T>> operator()(SplitTask<T>& task) const;
+/// It looks at the primitives of one node and either names a split or returns
+/// std::nullopt for "make this node a leaf". The builder owns everything else: recursion,
+/// the MaxLeafTriangles cap (a leaf request for a larger node is overruled), the depth
+/// bound, and the fallback when a split would leave a side empty. A policy may reorder
+/// [task.begin, task.end) freely, e.g. to sort or select a median.
+///
+/// A whole policy can be as short as this (alternate the axis with the depth):
+///   struct AlternatingSplit {
+///       template <class T> std::optional<Split<T>> operator()(SplitTask<T>& task) const {
+///           if (task.size() <= task.max_leaf_size) return std::nullopt;
+///           const int axis = int(task.depth % 3);
+///           return Split<T>{axis, task.centroid_bounds.center()[axis]};
+///       }
+///   };
+
+#include <cstddef>
+#include <cstdint>
+
+#include "bvh/aabb.hpp"
+#include "bvh/build_options.hpp"
+
+namespace bvh {
+
+/// What the builder knows of one primitive: its box, its centroid, its input index.
+template <class T>
+struct PrimitiveRef {
+    Aabb<T> bounds;
+    Vec3<T> centroid;
+    std::uint32_t index;
+};
+
+/// One node to split: its primitives [begin, end), their boxes' union and their centroids'
+/// box, the node's depth (root = 0), the leaf cap and the build options (SAH costs).
+template <class T>
+struct SplitTask {
+    PrimitiveRef<T>* begin;
+    PrimitiveRef<T>* end;
+    Aabb<T> bounds;
+    Aabb<T> centroid_bounds;
+    std::size_t depth;
+    std::size_t max_leaf_size;
+    const BuildOptions& options;
+
+    std::size_t size() const { return std::size_t(end - begin); }
+};
+
+/// A split: primitives whose centroid[axis] < position go left, the others right. A policy
+/// that has already ordered the primitives (left ones first) sets left_count instead, and the
+/// builder then takes the first left_count primitives as the left child.
+template <class T>
+struct Split {
+    int axis = 0;
+    T position = 0;
+    std::size_t left_count = 0;  ///< 0: partition by (axis, position)
+};
+
+}  // namespace bvh

@@ -1,0 +1,242 @@
+#pragma once
+/// \file tree.hpp
+/// The bounding volume hierarchy: construction, front-to-back traversal with visitors, and
+/// the ray and region queries built on it.
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "bvh/aabb.hpp"
+#include "bvh/build_options.hpp"
+#include "bvh/builder.hpp"
+#include "bvh/hit.hpp"
+#include "bvh/node.hpp"
+#include "bvh/primitive.hpp"
+#include "bvh/ray.hpp"
+#include "bvh/ray_box.hpp"
+#include "bvh/split/binned_sah.hpp"
+#include "bvh/stats.hpp"
+#include "bvh/watertight.hpp"
+
+namespace bvh {
+
+/// A binary BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see
+/// split/split.hpp), with at most `MaxLeafTriangles` primitives per leaf. Immutable once
+/// built; const member functions may be called from many threads at once.
+template <class Primitive, class SplitPolicy = BinnedSahSplit<>, std::size_t MaxLeafTriangles = 4>
+class Bvh {
+    static_assert(check_primitive<Primitive>());
+    static_assert(MaxLeafTriangles >= 1, "MaxLeafTriangles must be at least 1");
+    static_assert(MaxLeafTriangles <= (std::size_t(1) << 24), "MaxLeafTriangles is unreasonably large");
+
+public:
+    using Scalar = typename Primitive::Scalar;
+    using Node = BvhNode<Scalar>;
+    static constexpr std::size_t max_leaf_triangles = MaxLeafTriangles;  ///< MAX_LEAF_TRIANGLES
+    /// Entries of the traversal stack: one per level, and no leaf is deeper than 64.
+    static constexpr std::size_t stack_size = 64;
+
+    /// The empty tree: every query answers "nothing".
+    Bvh() = default;
+
+    /// Builds the tree over `primitives`. Throws std::invalid_argument naming the first
+    /// primitive whose bounds or centroid are not finite (or whose box is empty), and when
+    /// there are more than 2^32 - 1 primitives.
+    explicit Bvh(std::vector<Primitive> primitives, const BuildOptions& options = {}, SplitPolicy policy = {})
+        : options_(options) {
+        if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
+            throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
+                                        std::to_string(primitives.size()) + ")");
+        std::vector<PrimitiveRef<Scalar>> refs(primitives.size());
+        for (std::size_t i = 0; i < primitives.size(); ++i) {
+            const Aabb<Scalar> box = primitives[i].bounds();
+            const Vec3<Scalar> centroid = primitives[i].centroid();
+            if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
+                throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
+            if (box.empty())
+                throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
+            refs[i] = {box, centroid, std::uint32_t(i)};
+        }
+        nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
+        nodes_.shrink_to_fit();
+        primitives_.reserve(primitives.size());
+        original_index_.reserve(primitives.size());
+        for (const auto& ref : refs) {
+            primitives_.push_back(std::move(primitives[ref.index]));
+            original_index_.push_back(ref.index);
+        }
+    }
+
+    std::size_t size() const { return primitives_.size(); }
+    bool empty() const { return primitives_.empty(); }
+    /// Box of all primitives; empty for the empty tree.
+    Aabb<Scalar> bounds() const { return nodes_.empty() ? Aabb<Scalar>{} : nodes_[0].bounds; }
+    /// All nodes; nodes()[0] is the root, children of an inner node are adjacent.
+    const std::vector<Node>& nodes() const { return nodes_; }
+    /// The primitives in leaf order: leaf `n` holds primitives()[n.index, n.index + n.count).
+    const std::vector<Primitive>& primitives() const { return primitives_; }
+    /// Input index of primitives()[leaf_order_index].
+    std::uint32_t original_index(std::size_t leaf_order_index) const { return original_index_[leaf_order_index]; }
+    const BuildOptions& options() const { return options_; }
+
+    /// The generic front-to-back walk all queries share. `visitor` provides
+    ///   bool enter(const Aabb<Scalar>& box, Scalar& key)  // visit box? key orders siblings (smaller first)
+    ///   Scalar cutoff() const                             // skip a pushed node whose key is larger
+    ///   bool leaf(const Primitive&, std::uint32_t id)     // id = input index; true stops the walk
+    /// Uses a fixed stack of stack_size entries and no recursion or allocation.
+    template <class NodeVisitor>
+    void traverse_nodes(NodeVisitor& visitor) const {
+        if (nodes_.empty()) return;
+        Scalar key{};
+        if (!visitor.enter(nodes_[0].bounds, key)) return;
+        struct Pending {
+            std::uint32_t node;
+            Scalar key;
+        };
+        Pending stack[stack_size];
+        std::size_t top = 0;
+        std::uint32_t current = 0;
+        for (;;) {
+            const Node& node = nodes_[current];
+            if (node.is_leaf()) {
+                for (std::uint32_t i = node.index, last = node.index + node.count; i < last; ++i)
+                    if (visitor.leaf(primitives_[i], original_index_[i])) return;
+            } else {
+                Scalar left_key{}, right_key{};
+                const bool left = visitor.enter(nodes_[node.index].bounds, left_key);
+                const bool right = visitor.enter(nodes_[node.index + 1].bounds, right_key);
+                if (left && right) {
+                    const bool right_first = right_key < left_key;
+                    stack[top++] = {node.index + (right_first ? 0u : 1u), right_first ? left_key : right_key};
+                    current = node.index + (right_first ? 1u : 0u);
+                    continue;
+                }
+                if (left || right) {
+                    current = node.index + (left ? 0u : 1u);
+                    continue;
+                }
+            }
+            do {
+                if (top == 0) return;
+                --top;
+            } while (stack[top].key > visitor.cutoff());
+            current = stack[top].node;
+        }
+    }
+
+    /// Walks the primitives whose boxes `ray` reaches, nearest box first, calling
+    /// visitor(const Primitive&, std::uint32_t id, Ray<Scalar>& ray) -> bool for each. The
+    /// visitor may shorten ray.tmax (later boxes beyond it are skipped) and returns true to
+    /// stop. An invalid ray (see is_valid) visits nothing.
+    template <class Visitor>
+    void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
+        if (!is_valid(ray)) return;
+        struct RayWalk {
+            Ray<Scalar> ray;
+            BoxRay<Scalar> box_ray;
+            Visitor& user;
+            bool enter(const Aabb<Scalar>& box, Scalar& entry) const { return box_ray.intersect(box, entry); }
+            Scalar cutoff() const { return ray.tmax; }
+            bool leaf(const Primitive& primitive, std::uint32_t id) {
+                const bool stop = user(primitive, id, ray);
+                box_ray.tmax = ray.tmax;
+                return stop;
+            }
+        } walk{ray, BoxRay<Scalar>(ray), visitor};
+        traverse_nodes(walk);
+    }
+
+    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
+    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
+        std::optional<Hit<Scalar>> best;
+        with_prepared_ray(ray, [&](const auto& prepared, const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
+            auto hit = primitive.intersect(prepared);
+            if (hit && (!best || hit->t < best->t)) {
+                hit->primitive = id;
+                best = hit;
+                r.tmax = hit->t;
+            }
+            return false;
+        });
+        return best;
+    }
+
+    /// True when anything is hit with t in [ray.tmin, ray.tmax]; stops at the first hit found.
+    bool any_hit(const Ray<Scalar>& ray) const {
+        bool found = false;
+        with_prepared_ray(ray, [&](const auto& prepared, const Primitive& primitive, std::uint32_t, Ray<Scalar>&) {
+            found = primitive.intersect(prepared).has_value();
+            return found;
+        });
+        return found;
+    }
+
+    /// Calls f(const Primitive&, std::uint32_t id) for every primitive whose bounds overlap the
+    /// closed box `region`; f returns void, or bool where true stops the query.
+    template <class F>
+    void query(const Aabb<Scalar>& region, F&& f) const {
+        struct RegionWalk {
+            const Aabb<Scalar>& region;
+            F& f;
+            bool enter(const Aabb<Scalar>& box, Scalar& key) const {
+                key = 0;
+                return box.overlaps(region);
+            }
+            Scalar cutoff() const { return std::numeric_limits<Scalar>::infinity(); }
+            bool leaf(const Primitive& primitive, std::uint32_t id) {
+                if (!primitive.bounds().overlaps(region)) return false;
+                if constexpr (std::is_void_v<std::invoke_result_t<F&, const Primitive&, std::uint32_t>>) {
+                    f(primitive, id);
+                    return false;
+                } else {
+                    return bool(f(primitive, id));
+                }
+            }
+        } walk{region, f};
+        traverse_nodes(walk);
+    }
+
+    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) and memory.
+    Stats stats() const {
+        Stats s = compute_stats(nodes_, options_);
+        s.memory_bytes = nodes_.capacity() * sizeof(Node) + primitives_.capacity() * sizeof(Primitive) +
+                         original_index_.capacity() * sizeof(std::uint32_t);
+        return s;
+    }
+
+private:
+    /// Runs `test(prepared, primitive, id, ray)` over the traversal, with the ray set up once
+    /// (WatertightRay) when the primitive accepts it, else the plain ray.
+    template <class Test>
+    void with_prepared_ray(const Ray<Scalar>& ray, Test&& test) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
+                      "primitive");
+        if (!is_valid(ray)) return;
+        if constexpr (has_prepared_intersect_v<Primitive>) {
+            WatertightRay<Scalar> prepared(ray);
+            traverse(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
+                prepared.tmax = r.tmax;
+                return test(prepared, primitive, id, r);
+            });
+        } else {
+            traverse(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
+                return test(r, primitive, id, r);
+            });
+        }
+    }
+
+    std::vector<Node> nodes_;
+    std::vector<Primitive> primitives_;
+    std::vector<std::uint32_t> original_index_;
+    BuildOptions options_;
+};
+
+}  // namespace bvh

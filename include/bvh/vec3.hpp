@@ -1,0 +1,52 @@
+#pragma once
+/// \file vec3.hpp
+/// The vector type of the library and the few floating-point helpers that the robust
+/// box and triangle tests share.
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+
+#include <glm/common.hpp>
+#include <glm/vec3.hpp>
+
+namespace bvh {
+
+/// A 3-vector of scalar `T` (`float` or `double`); all geometry is expressed in it.
+template <class T>
+using Vec3 = glm::vec<3, T, glm::defaultp>;
+
+/// Minimum that returns `b` when `a` is NaN. Put the value that may be NaN first: the
+/// slab test relies on this to ignore 0 * inf = NaN from rays lying in a box's face plane.
+template <class T>
+constexpr T robust_min(T a, T b) {
+    return a < b ? a : b;
+}
+
+/// Maximum that returns `b` when `a` is NaN (see robust_min).
+template <class T>
+constexpr T robust_max(T a, T b) {
+    return a > b ? a : b;
+}
+
+/// Higham's gamma(n) = n u / (1 - n u), u the unit roundoff: the relative error bound of
+/// n chained roundings. Used to pad box distances (Ize 2013, pbrt-v4).
+template <class T>
+constexpr T gamma_bound(int n) {
+    constexpr T unit_roundoff = std::numeric_limits<T>::epsilon() / 2;
+    return (n * unit_roundoff) / (1 - n * unit_roundoff);
+}
+
+/// True when every component is finite (neither NaN nor infinite).
+template <class T>
+inline bool is_finite(const Vec3<T>& v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+/// Index (0, 1, 2) of the largest component; the first one on ties.
+template <class T>
+constexpr int largest_component(const Vec3<T>& v) {
+    return v.x >= v.y ? (v.x >= v.z ? 0 : 2) : (v.y >= v.z ? 1 : 2);
+}
+
+}  // namespace bvh

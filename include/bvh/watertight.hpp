@@ -1,0 +1,63 @@
+#pragma once
+/// \file watertight.hpp
+/// The watertight ray/triangle test of Woop, Benthin and Wald (JCGT 2013), prepared once per
+/// ray and then applied to many triangles.
+
+#include <cmath>
+#include <optional>
+#include <utility>
+
+#include "bvh/hit.hpp"
+#include "bvh/ray.hpp"
+
+namespace bvh {
+
+/// The ray in the sheared frame of Woop et al.: its dominant axis becomes z and the direction
+/// becomes (0, 0, 1). Prepare it once and test every triangle of a traversal against it.
+template <class T>
+struct WatertightRay {
+    Vec3<T> origin;
+    int kx = 0, ky = 1, kz = 2;
+    T shear_x = 0, shear_y = 0, shear_z = 1;
+    T tmin = 0, tmax = 0;
+
+    explicit WatertightRay(const Ray<T>& ray) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
+        const Vec3<T> a = glm::abs(ray.direction);
+        kz = largest_component(a);
+        kx = (kz + 1) % 3;
+        ky = (kx + 1) % 3;
+        // Swapping keeps the winding, hence the sign convention of the edge functions.
+        if (ray.direction[kz] < 0) std::swap(kx, ky);
+        shear_x = ray.direction[kx] / ray.direction[kz];
+        shear_y = ray.direction[ky] / ray.direction[kz];
+        shear_z = T(1) / ray.direction[kz];
+    }
+
+    /// Hit of triangle (p0, p1, p2) with t in [tmin, tmax], or nothing. Zero-area
+    /// triangles never hit. The edge functions are evaluated in double: a product of two
+    /// floats is exact there, so the edge shared by two triangles gets the same value (up to
+    /// sign) in both and the test is watertight without the float-then-double fallback of the
+    /// paper, and coordinates from 1e-19 to 1e19 neither overflow nor underflow.
+    std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
+        using W = double;  // wide type; for T = double it is T itself
+        const Vec3<T> a = p0 - origin, b = p1 - origin, c = p2 - origin;
+        const T ax = a[kx] - shear_x * a[kz], ay = a[ky] - shear_y * a[kz];
+        const T bx = b[kx] - shear_x * b[kz], by = b[ky] - shear_y * b[kz];
+        const T cx = c[kx] - shear_x * c[kz], cy = c[ky] - shear_y * c[kz];
+        const W u = W(cx) * W(by) - W(cy) * W(bx);
+        const W v = W(ax) * W(cy) - W(ay) * W(cx);
+        const W w = W(bx) * W(ay) - W(by) * W(ax);
+        if ((u < 0 || v < 0 || w < 0) && (u > 0 || v > 0 || w > 0)) return std::nullopt;
+        const W det = u + v + w;
+        if (det == 0 || std::isnan(det)) return std::nullopt;
+        const W az = W(shear_z) * W(a[kz]), bz = W(shear_z) * W(b[kz]), cz = W(shear_z) * W(c[kz]);
+        const W t = (u * az + v * bz + w * cz) / det;
+        if (!(t >= W(tmin) && t <= W(tmax))) return std::nullopt;
+        const T t_out = T(t);
+        // Rounding to T may step just outside the interval; keep the promise t in [tmin, tmax].
+        if (!(t_out >= tmin && t_out <= tmax)) return std::nullopt;
+        return Hit<T>{0, t_out, T(v / det), T(w / det)};
+    }
+};
+
+}  // namespace bvh

@@ -1,0 +1,48 @@
+# Catch2 v3 where found, else Debian's v2.13 (single header with its own main).
+find_package(Catch2 3 QUIET)
+if(Catch2_FOUND)
+    set(BVH_CATCH_MAIN Catch2::Catch2WithMain)
+    set(BVH_CATCH_VERSION 3)
+else()
+    find_package(Catch2 2 REQUIRED)
+    set(BVH_CATCH_VERSION 2)
+endif()
+include(Catch)
+
+# Every tests/test_*.cpp joins one executable; catch_discover_tests registers each case.
+file(GLOB BVH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+add_executable(bvh_tests ${BVH_TEST_SOURCES} catch_main.cpp)
+target_link_libraries(bvh_tests PRIVATE bvh::bvh)
+if(BVH_CATCH_VERSION EQUAL 3)
+    target_link_libraries(bvh_tests PRIVATE Catch2::Catch2WithMain)
+else()
+    target_link_libraries(bvh_tests PRIVATE Catch2::Catch2)
+endif()
+target_compile_definitions(bvh_tests PRIVATE BVH_CATCH_VERSION=${BVH_CATCH_VERSION}
+    BVH_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/scenes")
+target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST)
+
+# Each public header compiles on its own: one translation unit per header.
+file(GLOB_RECURSE BVH_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
+    ${PROJECT_SOURCE_DIR}/include/bvh/*.hpp)
+set(BVH_HEADER_SOURCES)
+foreach(header ${BVH_HEADERS})
+    string(MAKE_C_IDENTIFIER ${header} name)
+    set(source ${CMAKE_CURRENT_BINARY_DIR}/standalone/${name}.cpp)
+    file(WRITE ${source}.in "#include <${header}>\n#include <${header}>\n")
+    configure_file(${source}.in ${source} COPYONLY)
+    list(APPEND BVH_HEADER_SOURCES ${source})
+endforeach()
+add_library(bvh_header_check OBJECT ${BVH_HEADER_SOURCES})
+target_link_libraries(bvh_header_check PRIVATE bvh::bvh)
+add_test(NAME headers_compile_alone
+    COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_header_check)
+
+# A user project consumes the library after `cmake --install` and via add_subdirectory.
+foreach(mode install subdirectory)
+    add_test(NAME consumer_${mode}
+        COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check.sh ${mode} ${PROJECT_SOURCE_DIR}
+                ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode})
+    set_tests_properties(consumer_${mode} PROPERTIES PASS_REGULAR_EXPRESSION "hit triangle 0 at t = 1")
+endforeach()
