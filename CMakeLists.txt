@@ -43,6 +43,16 @@ if(BVH_TOP_LEVEL)
     endif()
 endif()
 
+if(BVH_BUILD_TESTS OR BVH_BUILD_BENCH OR BVH_BUILD_EXAMPLES)
+    # Internal helpers shared by tests, bench and examples (scene generators, brute-force
+    # reference); not installed. Real meshes live in ../shared/scenes beside the clone.
+    add_library(bvh_support INTERFACE)
+    target_include_directories(bvh_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support/include)
+    target_link_libraries(bvh_support INTERFACE bvh::bvh)
+    target_compile_definitions(bvh_support INTERFACE
+        BVH_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/scenes")
+endif()
+
 if(BVH_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)

@@ -12,14 +12,13 @@ include(Catch)
 # Every tests/test_*.cpp joins one executable; catch_discover_tests registers each case.
 file(GLOB BVH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 add_executable(bvh_tests ${BVH_TEST_SOURCES} catch_main.cpp)
-target_link_libraries(bvh_tests PRIVATE bvh::bvh)
+target_link_libraries(bvh_tests PRIVATE bvh::bvh bvh_support)
 if(BVH_CATCH_VERSION EQUAL 3)
     target_link_libraries(bvh_tests PRIVATE Catch2::Catch2WithMain)
 else()
     target_link_libraries(bvh_tests PRIVATE Catch2::Catch2)
 endif()
-target_compile_definitions(bvh_tests PRIVATE BVH_CATCH_VERSION=${BVH_CATCH_VERSION}
-    BVH_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../../shared/scenes")
+target_compile_definitions(bvh_tests PRIVATE BVH_CATCH_VERSION=${BVH_CATCH_VERSION})
 target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST)
 
