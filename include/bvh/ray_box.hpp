@@ -3,39 +3,53 @@
 /// The conservative ray/box slab test (Ize 2013, "Robust BVH Ray Traversal").
 
 #include "bvh/aabb.hpp"
+#include "bvh/config.hpp"
 #include "bvh/ray.hpp"
 
 namespace bvh {
 
-/// A ray prepared for many box tests: the reciprocal direction is computed once.
-/// A zero component gives +-inf (the sign of the zero is kept), and 0 * inf = NaN for an
-/// origin on a slab plane is ignored by robust_min/max, so a ray inside a face plane still
-/// enters the (closed) box.
+/// A ray prepared for many box tests: the reciprocal direction and, per axis, which face of
+/// a box is met first are computed once. A zero component gives +-inf (the sign of the zero
+/// is kept), and 0 * inf = NaN for an origin on a slab plane is ignored by robust_min/max,
+/// so a ray inside a face plane still enters the (closed) box.
 template <class T>
 struct BoxRay {
     Vec3<T> origin;
     Vec3<T> inverse_direction;
     T tmin, tmax;
+    /// Per axis, the face of a box the ray meets first (min, or max for a negative
+    /// direction) and the other one, as member pointers: one load each, no branch per box.
+    Vec3<T> Aabb<T>::*near_x, Aabb<T>::*near_y, Aabb<T>::*near_z;
+    Vec3<T> Aabb<T>::*far_x, Aabb<T>::*far_y, Aabb<T>::*far_z;
 
     explicit BoxRay(const Ray<T>& ray)
-        : origin(ray.origin), inverse_direction(T(1) / ray.direction), tmin(ray.tmin), tmax(ray.tmax) {}
+        : origin(ray.origin), inverse_direction(T(1) / ray.direction), tmin(ray.tmin), tmax(ray.tmax) {
+        // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
+        const auto near_face = [](T inverse) { return std::signbit(inverse) ? &Aabb<T>::max : &Aabb<T>::min; };
+        const auto far_face = [](T inverse) { return std::signbit(inverse) ? &Aabb<T>::min : &Aabb<T>::max; };
+        near_x = near_face(inverse_direction.x), far_x = far_face(inverse_direction.x);
+        near_y = near_face(inverse_direction.y), far_y = far_face(inverse_direction.y);
+        near_z = near_face(inverse_direction.z), far_z = far_face(inverse_direction.z);
+    }
 
     /// Entry distance into `box` when the ray meets it within [tmin, tmax], else false.
     /// The exit distance is padded by 1 + 2 gamma(3): the three roundings of
-    /// (bound - origin) * inverse can only make the test miss a box it truly touches
-    /// without the pad (Ize 2013, pbrt-v4).
-    bool intersect(const Aabb<T>& box, T& entry) const {
+    /// (bound - origin) * inverse could otherwise make the test miss a box the ray truly
+    /// touches (Ize 2013, pbrt-v4). The pad is applied once to the smallest exit distance,
+    /// which is the same as padding each (multiplication by a positive constant is monotone).
+    BVH_ALWAYS_INLINE bool intersect(const Aabb<T>& box, T& entry) const {
         constexpr T pad = 1 + 2 * gamma_bound<T>(3);
-        T t_enter = tmin, t_exit = tmax;
-        for (int axis = 0; axis < 3; ++axis) {
-            T t0 = (box.min[axis] - origin[axis]) * inverse_direction[axis];
-            T t1 = (box.max[axis] - origin[axis]) * inverse_direction[axis];
-            if (inverse_direction[axis] < 0) std::swap(t0, t1);
-            t_enter = robust_max(t0, t_enter);
-            t_exit = robust_min(t1 * pad, t_exit);
-        }
+        const T enter_x = ((box.*near_x).x - origin.x) * inverse_direction.x;
+        const T enter_y = ((box.*near_y).y - origin.y) * inverse_direction.y;
+        const T enter_z = ((box.*near_z).z - origin.z) * inverse_direction.z;
+        const T exit_x = ((box.*far_x).x - origin.x) * inverse_direction.x;
+        const T exit_y = ((box.*far_y).y - origin.y) * inverse_direction.y;
+        const T exit_z = ((box.*far_z).z - origin.z) * inverse_direction.z;
+        // NaN-aware: a NaN distance (first argument) leaves the running bound unchanged.
+        const T t_enter = robust_max(enter_z, robust_max(enter_y, robust_max(enter_x, tmin)));
+        const T t_exit = robust_min(exit_z, robust_min(exit_y, robust_min(exit_x, std::numeric_limits<T>::infinity())));
         entry = t_enter;
-        return t_enter <= t_exit;
+        return t_enter <= robust_min(t_exit * pad, tmax);
     }
 };
 
