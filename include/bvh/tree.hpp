@@ -112,14 +112,14 @@ public:
                 Scalar left_key{}, right_key{};
                 const bool left = visitor.enter(nodes_[node.index].bounds, left_key);
                 const bool right = visitor.enter(nodes_[node.index + 1].bounds, right_key);
-                if (left && right) {
-                    const bool right_first = right_key < left_key;
-                    stack[top++] = {node.index + (right_first ? 0u : 1u), right_first ? left_key : right_key};
-                    current = node.index + (right_first ? 1u : 0u);
-                    continue;
-                }
                 if (left || right) {
-                    current = node.index + (left ? 0u : 1u);
+                    // Branch-free ordering: which child is near and whether the far one is
+                    // pushed are data, not jumps; the outcome of box tests is unpredictable
+                    // and mispredictions dominated the profile.
+                    const bool right_first = right && (!left || right_key < left_key);
+                    stack[top] = {node.index + !right_first, right_first ? left_key : right_key};
+                    top += left && right;
+                    current = node.index + right_first;
                     continue;
                 }
             }
