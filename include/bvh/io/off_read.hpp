@@ -5,7 +5,7 @@
 /// Accepted: the header keywords OFF, COFF, NOFF and CNOFF (the counts may follow on the
 /// same line, even glued to the keyword as in "OFF490 518 0"), or no keyword at all;
 /// `#` comments on their own lines or after data; blank lines; LF, CRLF or CR line ends;
-/// tabs; numbers in any notation `std::from_chars` reads (1, 1.5, -2e-3, .5); extra numbers
+/// tabs; a UTF-8 byte order mark; numbers in any notation `std::from_chars` reads (1, 1.5, -2e-3, .5); extra numbers
 /// after a vertex's x y z (colours, normals) and after a face's indices (colours); polygons
 /// of any size, fan-triangulated as (v0, vi, vi+1); a non-zero edge count (ignored).
 /// Rejected with `OffError` naming file, line and reason: everything else, including the
@@ -48,10 +48,15 @@ class OffParser {
 
 public:
     OffParser(std::string_view text, std::string name)
-        : begin_(text.data()), pos_(text.data()), end_(text.data() + text.size()), name_(std::move(name)) {}
+        : begin_(text.empty() ? "" : text.data()),  // never a null cursor, even for an empty view
+          pos_(begin_),
+          end_(begin_ + text.size()),
+          name_(std::move(name)) {}
 
     Mesh<T> parse() {
         Mesh<T> mesh;
+        // A UTF-8 byte order mark, as some Windows tools write, is not content.
+        if (std::string_view(pos_, static_cast<std::size_t>(end_ - pos_)).substr(0, 3) == "\xEF\xBB\xBF") pos_ += 3;
         const Counts counts = parse_header();
         parse_vertices(mesh, counts.vertices);
         parse_faces(mesh, counts.faces);
@@ -76,9 +81,10 @@ private:
 
     Counts parse_header() {
         section_ = "header";
-        if (!next_content_line()) fail("empty file: expected the 'OFF' header");
+        if (!next_content_line()) fail_at_end("empty file: expected the 'OFF' header");
         // Without a keyword the first line holds the counts (Geomview makes the keyword optional).
-        if (!is_digit(*pos_)) parse_keyword();
+        const std::string_view first = scan_token_at(pos_);
+        if (first.find_first_not_of("0123456789") != std::string_view::npos) parse_keyword();
         if (!has_token()) {
             next_line();
             if (!next_content_line()) fail_at_end("unexpected end of file: expected the vertex, face and edge counts");
