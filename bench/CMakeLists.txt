@@ -1,0 +1,29 @@
+# bvh_bench: Google Benchmark over split policies, leaf sizes, scalars and triangle tests,
+# beside Embree 3 when it is installed. `make bench` builds it and runs bench/run.sh.
+find_package(benchmark REQUIRED)
+find_package(embree 3 QUIET)
+
+option(BVH_BENCH_NATIVE "Compile the benchmark (only) with -march=native" ON)
+
+add_executable(bvh_bench main.cpp harness.cpp configs_float.cpp configs_double.cpp embree.cpp)
+target_link_libraries(bvh_bench PRIVATE bvh_support benchmark::benchmark)
+set(bvh_bench_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${CMAKE_BUILD_TYPE}}")
+string(TOUPPER "${CMAKE_BUILD_TYPE}" bvh_bench_config)
+set(bvh_bench_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${bvh_bench_config}}")
+if(BVH_BENCH_NATIVE)
+    target_compile_options(bvh_bench PRIVATE -march=native)
+    string(APPEND bvh_bench_flags " -march=native")
+endif()
+if(NOT bvh_bench_config STREQUAL "RELEASE")
+    message(WARNING "bvh_bench is built as '${CMAKE_BUILD_TYPE}': its figures mean little outside Release")
+endif()
+string(STRIP "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${bvh_bench_flags}" bvh_bench_flags)
+target_compile_definitions(bvh_bench PRIVATE BVH_BENCH_FLAGS="${bvh_bench_flags}")
+
+if(embree_FOUND)
+    message(STATUS "bvh_bench: Embree ${embree_VERSION} found, measuring it beside our trees")
+    target_link_libraries(bvh_bench PRIVATE embree)
+    target_compile_definitions(bvh_bench PRIVATE BVH_HAVE_EMBREE=1)
+else()
+    message(STATUS "bvh_bench: Embree 3 not found, measuring our trees only")
+endif()

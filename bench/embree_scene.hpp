@@ -1,0 +1,121 @@
+#pragma once
+/// \file bench/embree_scene.hpp
+/// Intel Embree 3 on the bench's scenes and rays, for side-by-side figures. Only compiled
+/// when CMake finds Embree (BVH_HAVE_EMBREE).
+
+#include <atomic>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <sys/types.h>
+
+#include <embree3/rtcore.h>
+
+#include <bvh/hit.hpp>
+#include <bvh/ray.hpp>
+
+#include "scenes.hpp"
+
+namespace bench {
+
+/// An Embree device that counts the bytes it has allocated.
+class EmbreeDevice {
+public:
+    /// `config` as for rtcNewDevice, e.g. "threads=1"; nullptr = all hardware threads.
+    explicit EmbreeDevice(const char* config) : device_(rtcNewDevice(config)) {
+        if (!device_) throw std::runtime_error("bvh_bench: rtcNewDevice failed");
+        rtcSetDeviceMemoryMonitorFunction(device_, &EmbreeDevice::monitor, this);
+    }
+    ~EmbreeDevice() { rtcReleaseDevice(device_); }
+    EmbreeDevice(const EmbreeDevice&) = delete;
+    EmbreeDevice& operator=(const EmbreeDevice&) = delete;
+
+    RTCDevice get() const { return device_; }
+    /// Bytes currently allocated by the device.
+    std::int64_t bytes() const { return bytes_.load(); }
+
+private:
+    static bool monitor(void* self, ssize_t bytes, bool) {
+        static_cast<EmbreeDevice*>(self)->bytes_.fetch_add(std::int64_t(bytes));
+        return true;
+    }
+    RTCDevice device_;
+    std::atomic<std::int64_t> bytes_{0};
+};
+
+/// One triangle geometry (unshared vertices, like our primitives) in its own scene.
+class EmbreeScene {
+public:
+    /// Sets the geometry up; the acceleration structure is built by commit().
+    EmbreeScene(const EmbreeDevice& device, const Triangles& triangles, RTCBuildQuality quality)
+        : scene_(rtcNewScene(device.get())) {
+        rtcSetSceneBuildQuality(scene_, quality);
+        RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
+        auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+            geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * triangles.size()));
+        auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+            geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles.size()));
+        for (std::size_t i = 0; i < triangles.size(); ++i) {
+            const bvh::Vec3<float>* p[3] = {&triangles[i].p0, &triangles[i].p1, &triangles[i].p2};
+            for (int k = 0; k < 3; ++k) {
+                for (int axis = 0; axis < 3; ++axis) vertices[9 * i + 3 * k + axis] = (*p[k])[axis];
+                indices[3 * i + k] = unsigned(3 * i + k);
+            }
+        }
+        rtcSetGeometryBuildQuality(geometry, quality);
+        rtcCommitGeometry(geometry);
+        rtcAttachGeometry(scene_, geometry);
+        rtcReleaseGeometry(geometry);
+    }
+    ~EmbreeScene() { rtcReleaseScene(scene_); }
+    EmbreeScene(const EmbreeScene&) = delete;
+    EmbreeScene& operator=(const EmbreeScene&) = delete;
+
+    /// Builds the acceleration structure.
+    void commit() { rtcCommitScene(scene_); }
+
+    /// rtcIntersect1: the nearest hit, with Hit::primitive the input triangle index.
+    std::optional<bvh::Hit<float>> closest_hit(const bvh::Ray<float>& r) const {
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        RTCRayHit ray_hit;
+        set_ray(ray_hit.ray, r);
+        ray_hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        ray_hit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(scene_, &context, &ray_hit);
+        if (ray_hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+        return bvh::Hit<float>{ray_hit.hit.primID, ray_hit.ray.tfar, ray_hit.hit.u, ray_hit.hit.v};
+    }
+
+    /// rtcOccluded1: true when anything is hit in [tmin, tmax].
+    bool any_hit(const bvh::Ray<float>& r) const {
+        RTCIntersectContext context;
+        rtcInitIntersectContext(&context);
+        RTCRay ray;
+        set_ray(ray, r);
+        rtcOccluded1(scene_, &context, &ray);
+        return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+    }
+
+private:
+    static void set_ray(RTCRay& ray, const bvh::Ray<float>& r) {
+        ray.org_x = r.origin.x;
+        ray.org_y = r.origin.y;
+        ray.org_z = r.origin.z;
+        ray.dir_x = r.direction.x;
+        ray.dir_y = r.direction.y;
+        ray.dir_z = r.direction.z;
+        ray.tnear = r.tmin;
+        ray.tfar = r.tmax;
+        ray.time = 0;
+        ray.mask = ~0u;
+        ray.id = 0;
+        ray.flags = 0;
+    }
+
+    RTCScene scene_;
+};
+
+}  // namespace bench

@@ -1,0 +1,415 @@
+#!/usr/bin/python3
+"""Turns bvh_bench's Google Benchmark JSON into the results table and plots.
+
+    /usr/bin/python3 bench/plot.py <results-dir>
+
+Reads <dir>/bench.json (and machine.txt), writes results.csv (one row per scene and
+configuration), scaling.csv, pareto.png, error_vs_time.png, scaling.png and summary.md.
+Figures are the median aggregates of the repeated runs; single-thread times are the
+benchmark thread's CPU time, multi-thread ones wall-clock time (as bvh_bench registers them).
+"""
+import csv
+import json
+import math
+import os
+import sys
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+QUERIES = ["primary-closest", "primary-any", "incoherent-closest", "incoherent-any", "shadow-any"]
+POLICIES = ["midpoint", "median", "binned8", "binned16", "binned32", "sweep"]
+ERRORS = ["missed", "spurious", "wrong_primitive", "wrong_t", "excused", "shadow_wrong", "shadow_excused",
+          "max_rel_dt", "mean_rel_dt"]
+TO_MS = {"ns": 1e-6, "us": 1e-3, "ms": 1.0, "s": 1e3}
+
+
+def load(path):
+    with open(path) as f:
+        data = json.load(f)
+    runs = {}
+    for b in data["benchmarks"]:
+        # Median aggregates of repeated runs; single runs (the error counts) as they are.
+        if b.get("run_type") == "aggregate" and b.get("aggregate_name") != "median":
+            continue
+        name = b.get("run_name", b["name"])
+        name = name.replace("/real_time", "").split("/iterations:")[0]
+        if b.get("run_type") == "iteration" and name in runs:
+            continue
+        runs[name] = b
+    return data.get("context", {}), runs
+
+
+def ms(b, threads):
+    key = "real_time" if threads > 1 else "cpu_time"
+    return b[key] * TO_MS[b.get("time_unit", "ns")]
+
+
+def parse_impl(impl):
+    if impl.startswith("embree-"):
+        return {"policy": impl, "leaf": "", "scalar": "float", "test": "embree"}
+    policy, leaf, scalar, test = impl.split("-")
+    return {"policy": policy, "leaf": int(leaf[1:]), "scalar": scalar, "test": test}
+
+
+def collect(runs):
+    rows = {}
+    scaling = []
+    all_threads = 1
+
+    def row(scene, impl):
+        key = (scene, impl)
+        if key not in rows:
+            rows[key] = {"scene": scene, "impl": impl, **parse_impl(impl)}
+        return rows[key]
+
+    for name, b in runs.items():
+        parts = name.split("/")
+        kind = parts[0]
+        if kind == "scaling":
+            threads = int(parts[3].split(":")[1])
+            scaling.append({"impl": parts[1], "policy": parts[1].split("-")[0], "threads": threads,
+                            "n": int(parts[2].split(":")[1]), "build_ms": ms(b, threads),
+                            "bytes": b.get("bytes", "")})
+            continue
+        scene, impl = parts[1], parts[2]
+        r = row(scene, impl)
+        if kind == "build":
+            threads = int(parts[3].split(":")[1])
+            all_threads = max(all_threads, threads)
+            r["build_ms_1t" if threads == 1 else "build_ms_all"] = ms(b, threads)
+            for counter in ["triangles", "sah", "nodes", "depth", "bytes"]:
+                if counter in b:
+                    r[counter] = b[counter]
+        elif kind == "trace":
+            query, threads = parts[3], int(parts[4].split(":")[1])
+            all_threads = max(all_threads, threads)
+            suffix = "1t" if threads == 1 else "all"
+            r[f"{query}_mrays_{suffix}"] = b["Mrays/s"]
+            if "nodes/ray" in b:
+                r[f"{query}_nodes_per_ray"] = b["nodes/ray"]
+                r[f"{query}_prims_per_ray"] = b["prims/ray"]
+        elif kind == "error":
+            for counter in ERRORS:
+                r[counter] = b.get(counter, "")
+            r["error_rays"] = b.get("rays", "")
+    # SAH excess over the sweep SAH tree of the same scene, leaf size and scalar; the
+    # triangle count of rows without a build (Möller–Trumbore shares the watertight tree).
+    for (scene, impl), r in rows.items():
+        if r["test"] == "embree":
+            continue
+        sweep = rows.get((scene, f"sweep-L{r['leaf']}-{r['scalar']}-wt"))
+        if "sah" in r and sweep and "sah" in sweep:
+            r["sah_excess_pct"] = 100.0 * (r["sah"] / sweep["sah"] - 1.0)
+    for (scene, impl), r in rows.items():
+        if "triangles" not in r:
+            for (s2, _), other in rows.items():
+                if s2 == scene and "triangles" in other:
+                    r["triangles"] = other["triangles"]
+                    break
+    # Our ratio to Embree (medium, and high) for every throughput and build time.
+    for (scene, impl), r in rows.items():
+        for quality in ["medium", "high"]:
+            embree = rows.get((scene, f"embree-{quality}"))
+            if not embree or r["test"] == "embree":
+                continue
+            for query in QUERIES:
+                for suffix in ["1t", "all"]:
+                    k = f"{query}_mrays_{suffix}"
+                    if k in r and k in embree and embree[k] > 0:
+                        r[f"{query}_vs_embree_{quality}_{suffix}"] = r[k] / embree[k]
+            for k in ["build_ms_1t", "build_ms_all"]:
+                if k in r and k in embree and embree[k] > 0:
+                    r[f"{k}_vs_embree_{quality}"] = r[k] / embree[k]
+    return rows, scaling, all_threads
+
+
+def columns():
+    cols = ["scene", "triangles", "impl", "policy", "leaf", "scalar", "test", "build_ms_1t", "build_ms_all",
+            "build_ms_1t_vs_embree_medium", "build_ms_all_vs_embree_medium", "sah", "sah_excess_pct", "nodes",
+            "depth", "bytes"]
+    for q in QUERIES:
+        cols += [f"{q}_mrays_1t", f"{q}_mrays_all", f"{q}_vs_embree_medium_1t", f"{q}_vs_embree_medium_all",
+                 f"{q}_vs_embree_high_1t", f"{q}_nodes_per_ray", f"{q}_prims_per_ray"]
+    cols += ["error_rays"] + ERRORS
+    return cols
+
+
+def fmt(v):
+    if isinstance(v, float):
+        return f"{v:.6g}"
+    return v
+
+
+def write_csv(path, rows, cols):
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(cols)
+        for r in rows:
+            w.writerow([fmt(r.get(c, "")) for c in cols])
+
+
+def fit_exponent(points):
+    """Least-squares slope of log(time) over log(n), for n >= 16k (below, fixed costs rule)."""
+    pts = [(math.log(n), math.log(t)) for n, t in points if n >= 16384 and t > 0]
+    if len(pts) < 2:
+        pts = [(math.log(n), math.log(t)) for n, t in points if t > 0]
+    if len(pts) < 2:
+        return float("nan")
+    mx = sum(x for x, _ in pts) / len(pts)
+    my = sum(y for _, y in pts) / len(pts)
+    sxx = sum((x - mx) ** 2 for x, _ in pts)
+    return sum((x - mx) * (y - my) for x, y in pts) / sxx if sxx > 0 else float("nan")
+
+
+def scenes_of(rows):
+    seen = []
+    for (scene, _) in rows:
+        if scene not in seen:
+            seen.append(scene)
+    return seen
+
+
+MARKERS = {"midpoint": "v", "median": "^", "binned8": "s", "binned16": "o", "binned32": "D", "sweep": "*"}
+COLORS = {"midpoint": "tab:gray", "median": "tab:brown", "binned8": "tab:cyan", "binned16": "tab:blue",
+          "binned32": "tab:purple", "sweep": "tab:green"}
+
+
+def pareto_front(points):
+    """Indices of the points not beaten in both coordinates (smaller is better)."""
+    order = sorted(range(len(points)), key=lambda i: (points[i][0], points[i][1]))
+    front, best = [], float("inf")
+    for i in order:
+        if points[i][1] < best:
+            front.append(i)
+            best = points[i][1]
+    return front
+
+
+def plot_pareto(path, rows, scenes):
+    fig, axes = plt.subplots(len(scenes), 2, figsize=(12, 3.6 * len(scenes)), squeeze=False)
+    for row_axes, scene in zip(axes, scenes):
+        ours = [r for (s, _), r in rows.items()
+                if s == scene and r["test"] == "wt" and r["scalar"] == "float" and "build_ms_1t" in r]
+        for ax, ykey, ylabel in [(row_axes[0], "sah_excess_pct", "SAH excess over sweep SAH (%)"),
+                                 (row_axes[1], "incoherent-closest_mrays_1t", "incoherent closest, ns/ray")]:
+            pts = []
+            for r in ours:
+                if ykey not in r:
+                    continue
+                y = r[ykey] if ykey == "sah_excess_pct" else 1e3 / r[ykey]
+                pts.append((r["build_ms_1t"], y, r))
+                ax.scatter(r["build_ms_1t"], y, marker=MARKERS[r["policy"]], color=COLORS[r["policy"]],
+                           s=40 + 8 * r["leaf"], zorder=3)
+                ax.annotate(f"{r['policy']} L{r['leaf']}", (r["build_ms_1t"], y), fontsize=6,
+                            xytext=(3, 3), textcoords="offset points")
+            if pts:
+                front = pareto_front([(x, y) for x, y, _ in pts])
+                ax.plot([pts[i][0] for i in front], [pts[i][1] for i in front], "k--", lw=0.8, zorder=2,
+                        label="Pareto front")
+            if ykey != "sah_excess_pct":
+                for quality, marker in [("medium", "P"), ("high", "X")]:
+                    e = rows.get((scene, f"embree-{quality}"))
+                    if e and "build_ms_1t" in e and "incoherent-closest_mrays_1t" in e:
+                        ax.scatter(e["build_ms_1t"], 1e3 / e["incoherent-closest_mrays_1t"], marker=marker,
+                                   color="tab:red", s=90, zorder=4, label=f"Embree {quality}")
+            ax.set_xscale("log")
+            ax.set_xlabel("build time, 1 thread (ms)")
+            ax.set_ylabel(ylabel)
+            tri = next((r.get("triangles") for r in ours if r.get("triangles")), None)
+            ax.set_title(f"{scene} ({int(tri):,} triangles)" if tri else scene, fontsize=10)
+            ax.grid(True, which="both", alpha=0.3)
+            ax.legend(fontsize=7)
+    fig.suptitle("Build time against tree quality (float, watertight; marker size = leaf size)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_errors(path, rows, scenes):
+    fig, axes = plt.subplots(1, len(scenes), figsize=(4.2 * len(scenes), 4.2), squeeze=False)
+    floor = 1e-20
+    for ax, scene in zip(axes[0], scenes):
+        for (s, impl), r in rows.items():
+            if s != scene or "max_rel_dt" not in r or "incoherent-closest_mrays_1t" not in r:
+                continue
+            if r["test"] != "embree" and r["leaf"] != 4:
+                continue
+            x = 1e3 / r["incoherent-closest_mrays_1t"]
+            y = max(float(r["max_rel_dt"] or 0), floor)
+            wrong = sum(int(float(r.get(k) or 0)) for k in ["missed", "spurious", "wrong_primitive", "wrong_t",
+                                                              "shadow_wrong"])
+            color = {"wt": "tab:blue", "mt": "tab:orange", "embree": "tab:red"}[r["test"]]
+            marker = "o" if r["scalar"] == "float" else "s"
+            ax.scatter(x, y, color=color, marker=marker, s=45, zorder=3)
+            ax.annotate(f"{impl}" + (f" ({wrong} wrong)" if wrong else ""), (x, y), fontsize=6,
+                        xytext=(3, 3), textcoords="offset points")
+        ax.set_yscale("log")
+        ax.set_xlabel("incoherent closest hit, ns/ray (1 thread)")
+        ax.set_ylabel("max relative |Δt| vs long-double brute force")
+        ax.set_title(scene, fontsize=10)
+        ax.grid(True, which="both", alpha=0.3)
+    handles = [plt.Line2D([], [], color=c, marker="o", ls="", label=l) for c, l in
+               [("tab:blue", "watertight"), ("tab:orange", "Möller–Trumbore"), ("tab:red", "Embree")]]
+    handles += [plt.Line2D([], [], color="k", marker=m, ls="", label=l) for m, l in
+                [("o", "float"), ("s", "double")]]
+    axes[0][0].legend(handles=handles, fontsize=7)
+    fig.suptitle("Error against run time (leaf 4; wrong = missed + spurious + wrong primitive/t, "
+                 "closest and shadow rays)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_scaling(path, scaling):
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
+    exponents = {}
+    for threads in sorted({s["threads"] for s in scaling}):
+        for policy in POLICIES:
+            pts = sorted((s["n"], s["build_ms"], s["bytes"]) for s in scaling
+                         if s["policy"] == policy and s["threads"] == threads)
+            if not pts:
+                continue
+            k = fit_exponent([(n, t) for n, t, _ in pts])
+            exponents[(policy, threads)] = k
+            style = "-" if threads == 1 else ":"
+            axes[0].plot([p[0] for p in pts], [p[1] for p in pts], style, marker=MARKERS[policy],
+                         color=COLORS[policy], label=f"{policy}, {threads} thr: N^{k:.2f}")
+            if threads == 1:
+                axes[1].plot([p[0] for p in pts], [p[2] for p in pts], "-", marker=MARKERS[policy],
+                             color=COLORS[policy], label=policy)
+    for ax, ylabel in [(axes[0], "build time (ms)"), (axes[1], "memory (bytes)")]:
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("triangles (random soup)")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=7)
+    axes[0].set_title("Build time vs N (leaf 4, float; exponent fitted for N >= 16k)", fontsize=10)
+    axes[1].set_title("Tree memory vs N", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return exponents
+
+
+def md_table(header, lines):
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in line) + " |" for line in lines]
+    return "\n".join(out)
+
+
+def num(v, digits=3):
+    if v is None or v == "":
+        return "–"
+    return f"{v:.{digits}g}"
+
+
+def summary(path, rows, scaling, exponents, context, machine, all_threads):
+    scenes = scenes_of(rows)
+    lines = ["# bvh_bench results", ""]
+    if machine:
+        lines += ["```", machine.strip(), f"flags: {context.get('bvh_bench_flags', '?')}",
+                  f"embree: {context.get('bvh_bench_embree', '?')}", "```", ""]
+    lines += ["## Headline: default tree (binned SAH 16 bins, leaf 4, float, watertight) vs Embree 3 medium", "",
+              "Ratios > 1: ours is faster (throughput) — for build, ours/Embree time (< 1: ours faster).", ""]
+    head = ["scene", "tris", "build ms 1t", "Embree ms 1t", "build ratio"]
+    for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+        head += [f"{q} Mrays/s 1t", "vs Embree"]
+    body = []
+    for scene in scenes:
+        r = rows.get((scene, "binned16-L4-float-wt"))
+        e = rows.get((scene, "embree-medium"), {})
+        if not r:
+            continue
+        line = [scene, f"{int(r.get('triangles', 0)):,}", num(r.get("build_ms_1t")), num(e.get("build_ms_1t")),
+                num(r.get("build_ms_1t_vs_embree_medium"), 2)]
+        for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+            line += [num(r.get(f"{q}_mrays_1t")), num(r.get(f"{q}_vs_embree_medium_1t"), 2)]
+        body.append(line)
+    lines += [md_table(head, body), ""]
+    lines += [f"## All cores ({all_threads} threads), default tree vs Embree medium", ""]
+    head = ["scene", "build ms", "Embree ms"] + [f"{q} Mrays/s" for q in QUERIES] + ["vs Embree (primary/incoherent/shadow)"]
+    body = []
+    for scene in scenes:
+        r = rows.get((scene, "binned16-L4-float-wt"))
+        e = rows.get((scene, "embree-medium"), {})
+        if not r:
+            continue
+        ratios = "/".join(num(r.get(f"{q}_vs_embree_medium_all"), 2) for q in
+                          ["primary-closest", "incoherent-closest", "shadow-any"])
+        body.append([scene, num(r.get("build_ms_all")), num(e.get("build_ms_all"))] +
+                    [num(r.get(f"{q}_mrays_all")) for q in QUERIES] + [ratios])
+    lines += [md_table(head, body), ""]
+    lines += ["## Policies (leaf 4, float, watertight, 1 thread)", ""]
+    head = ["scene", "policy", "build ms", "SAH", "SAH excess %", "nodes", "depth", "MB",
+            "primary Mrays/s", "incoherent Mrays/s", "shadow Mrays/s", "nodes/ray (inc.)", "prims/ray (inc.)"]
+    body = []
+    for scene in scenes:
+        for policy in POLICIES + ["embree-medium", "embree-high"]:
+            impl = policy if policy.startswith("embree") else f"{policy}-L4-float-wt"
+            r = rows.get((scene, impl))
+            if not r:
+                continue
+            body.append([scene, policy, num(r.get("build_ms_1t")), num(r.get("sah"), 4), num(r.get("sah_excess_pct"), 3),
+                         num(r.get("nodes"), 4), num(r.get("depth"), 3),
+                         num(r["bytes"] / 1e6 if r.get("bytes") else None),
+                         num(r.get("primary-closest_mrays_1t")), num(r.get("incoherent-closest_mrays_1t")),
+                         num(r.get("shadow-any_mrays_1t")), num(r.get("incoherent-closest_nodes_per_ray")),
+                         num(r.get("incoherent-closest_prims_per_ray"))])
+    lines += [md_table(head, body), ""]
+    lines += ["## Errors against the long-double brute force (leaf 4)", "",
+              "Counts over the judged rays (closest: half primary, half incoherent; shadow: any hit). "
+              "'excused' = the reference itself calls the ray ambiguous at 64 float ulps.", ""]
+    head = ["scene", "impl", "rays", "missed", "spurious", "wrong prim", "wrong t", "excused", "shadow wrong",
+            "max rel Δt", "mean rel Δt", "incoherent ns/ray"]
+    body = []
+    for (scene, impl), r in rows.items():
+        if "max_rel_dt" not in r or (r["test"] != "embree" and r["leaf"] != 4) or r["policy"] not in (
+                "binned16", "embree-medium", "embree-high"):
+            continue
+        speed = r.get("incoherent-closest_mrays_1t")
+        body.append([scene, impl, r.get("error_rays", "")] +
+                    [int(float(r.get(k) or 0)) for k in ["missed", "spurious", "wrong_primitive", "wrong_t", "excused",
+                                                         "shadow_wrong"]] +
+                    [num(float(r["max_rel_dt"] or 0), 2), num(float(r["mean_rel_dt"] or 0), 2),
+                     num(1e3 / speed if speed else None)])
+    lines += [md_table(head, body), ""]
+    lines += ["## Build-time scaling (random soup, leaf 4, float)", ""]
+    head = ["policy", "threads", "fitted exponent (N >= 16k)", "largest N", "ms at largest N", "bytes/triangle"]
+    body = []
+    for (policy, threads), k in sorted(exponents.items(), key=lambda kv: (kv[0][1], POLICIES.index(kv[0][0]))):
+        pts = sorted((s["n"], s["build_ms"], s["bytes"]) for s in scaling
+                     if s["policy"] == policy and s["threads"] == threads)
+        n, t, b = pts[-1]
+        body.append([policy, threads, f"{k:.2f}", f"{n:,}", num(t), num(float(b) / n if b else None)])
+    lines += [md_table(head, body), ""]
+    with open(path, "w") as f:
+        f.write("\n".join(lines))
+
+
+def main():
+    out = sys.argv[1] if len(sys.argv) > 1 else os.path.join(os.path.dirname(__file__), "results")
+    context, runs = load(os.path.join(out, "bench.json"))
+    rows, scaling, all_threads = collect(runs)
+    scenes = scenes_of(rows)
+    cols = columns()
+    write_csv(os.path.join(out, "results.csv"), list(rows.values()), cols)
+    write_csv(os.path.join(out, "scaling.csv"), sorted(scaling, key=lambda s: (s["threads"], s["policy"], s["n"])),
+              ["impl", "policy", "threads", "n", "build_ms", "bytes"])
+    if scenes:
+        plot_pareto(os.path.join(out, "pareto.png"), rows, scenes)
+        plot_errors(os.path.join(out, "error_vs_time.png"), rows, scenes)
+    exponents = plot_scaling(os.path.join(out, "scaling.png"), scaling) if scaling else {}
+    machine = ""
+    if os.path.exists(os.path.join(out, "machine.txt")):
+        with open(os.path.join(out, "machine.txt")) as f:
+            machine = f.read()
+    summary(os.path.join(out, "summary.md"), rows, scaling, exponents, context, machine, all_threads)
+    print(f"wrote results.csv ({len(rows)} rows), scaling.csv, plots and summary.md to {out}")
+
+
+if __name__ == "__main__":
+    main()
