@@ -1,0 +1,136 @@
+#pragma once
+/// \file render.hpp
+/// The raycaster's two passes over all cores: a shaded image from Bvh::closest_hit, and the
+/// traversal cost (box tests) per pixel with the same rays.
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+#include <glm/geometric.hpp>
+
+#include <bvh/debug/traversal_cost.hpp>
+#include <bvh/triangle.hpp>
+
+#include "camera.hpp"
+#include "pgm.hpp"
+
+namespace examples {
+
+/// Runs body(x0, y0, x1, y1) over square tiles of a width x height image on `threads`
+/// threads (0 = all cores). Tiles are handed out through an atomic counter, so a thread
+/// that drew cheap tiles (background) takes more.
+template <class Body>
+void for_each_tile(std::size_t width, std::size_t height, std::size_t threads, Body&& body) {
+    constexpr std::size_t tile = 16;
+    const std::size_t tiles_x = (width + tile - 1) / tile, tiles_y = (height + tile - 1) / tile;
+    const std::size_t tile_count = tiles_x * tiles_y;
+    if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+    threads = std::max<std::size_t>(1, std::min(threads, tile_count));
+    std::atomic<std::size_t> next{0};
+    const auto work = [&] {
+        for (std::size_t t; (t = next.fetch_add(1, std::memory_order_relaxed)) < tile_count;) {
+            const std::size_t x0 = (t % tiles_x) * tile, y0 = (t / tiles_x) * tile;
+            body(x0, y0, std::min(x0 + tile, width), std::min(y0 + tile, height));
+        }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t i = 1; i < threads; ++i) pool.emplace_back(work);
+    work();
+    for (auto& thread : pool) thread.join();
+}
+
+/// Grey level of a surface seen at cosine |N.V| = `facing`. Squaring the cosine darkens
+/// oblique faces and brings out the mesh's relief (plain |N.V| looks flat and washed out);
+/// the background stays darker than any surface so silhouettes remain visible.
+inline std::uint8_t shade(double facing) {
+    const double f = std::clamp(facing, 0.0, 1.0);
+    return std::uint8_t(std::lround(30 + 225 * f * f));
+}
+inline constexpr std::uint8_t background_grey = 20;
+
+/// Result of the shaded pass.
+struct ShadedRender {
+    GrayImage image;
+    std::size_t hits = 0;   ///< pixels whose ray hit a triangle
+    double seconds = 0;     ///< wall time of the pass
+};
+
+/// Shades |N.V| with the hit triangle's geometric normal. `triangles` are the tree's input,
+/// indexed by Hit::primitive.
+template <class Tree>
+ShadedRender render_shaded(const Tree& tree, const std::vector<bvh::Triangle<typename Tree::Scalar>>& triangles,
+                           const Camera& camera, std::size_t width, std::size_t height, std::size_t threads) {
+    using T = typename Tree::Scalar;
+    ShadedRender result;
+    result.image = GrayImage(width, height, background_grey);
+    std::atomic<std::size_t> hits{0};
+    const auto start = std::chrono::steady_clock::now();
+    for_each_tile(width, height, threads, [&](std::size_t x0, std::size_t y0, std::size_t x1, std::size_t y1) {
+        std::size_t tile_hits = 0;
+        for (std::size_t y = y0; y < y1; ++y)
+            for (std::size_t x = x0; x < x1; ++x) {
+                const bvh::Ray<T> ray = camera.ray<T>(x, y, width, height);
+                if (const auto hit = tree.closest_hit(ray)) {
+                    ++tile_hits;
+                    const bvh::Vec3<T> normal = triangles[hit->primitive].normal();
+                    result.image.at(x, y) = shade(std::abs(double(glm::dot(normal, ray.direction))));
+                }
+            }
+        hits.fetch_add(tile_hits, std::memory_order_relaxed);
+    });
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.hits = hits.load();
+    return result;
+}
+
+/// Result of the cost pass.
+struct CostRender {
+    std::size_t width = 0, height = 0;
+    std::vector<std::uint32_t> nodes_visited;  ///< box tests per pixel, row-major
+    double seconds = 0;
+};
+
+/// Counts the box tests closest_hit spends on each pixel's ray (bvh::debug::closest_hit_counted).
+template <class Tree>
+CostRender render_cost(const Tree& tree, const Camera& camera, std::size_t width, std::size_t height,
+                       std::size_t threads) {
+    using T = typename Tree::Scalar;
+    CostRender result{width, height, std::vector<std::uint32_t>(width * height, 0), 0};
+    const auto start = std::chrono::steady_clock::now();
+    for_each_tile(width, height, threads, [&](std::size_t x0, std::size_t y0, std::size_t x1, std::size_t y1) {
+        for (std::size_t y = y0; y < y1; ++y)
+            for (std::size_t x = x0; x < x1; ++x) {
+                const auto counted = bvh::debug::closest_hit_counted(tree, camera.ray<T>(x, y, width, height));
+                result.nodes_visited[y * width + x] = std::uint32_t(counted.nodes_visited);
+            }
+    });
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+}
+
+/// The value below which `percent` % of `values` lie (nearest rank); 0 for no values.
+inline std::uint32_t percentile(std::vector<std::uint32_t> values, double percent) {
+    if (values.empty()) return 0;
+    const double rank = std::ceil(percent / 100 * double(values.size()));
+    const std::size_t k = std::min(values.size() - 1, std::size_t(std::max(1.0, rank)) - 1);
+    std::nth_element(values.begin(), values.begin() + std::ptrdiff_t(k), values.end());
+    return values[k];
+}
+
+/// Maps costs to grey linearly, 0 -> black and `scale` (and anything above) -> white.
+/// A scale at the 99th percentile keeps a few extreme pixels from darkening the rest.
+inline GrayImage heatmap(const CostRender& cost, std::uint32_t scale) {
+    GrayImage image(cost.width, cost.height);
+    const double top = std::max<std::uint32_t>(scale, 1);
+    for (std::size_t i = 0; i < cost.nodes_visited.size(); ++i)
+        image.pixels[i] = std::uint8_t(std::lround(255 * std::min(1.0, cost.nodes_visited[i] / top)));
+    return image;
+}
+
+}  // namespace examples
