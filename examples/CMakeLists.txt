@@ -44,31 +44,35 @@ if(BVH_BUILD_TESTS)
          "3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n3 4 6 5\n3 4 5 7\n3 4 7 6\n3 5 6 7\n")
     # The face on line 7 names vertex 7 of a 4-vertex mesh.
     file(WRITE ${scenes}/malformed.off "OFF\n4 1 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 7\n")
-    set(check ${CMAKE_COMMAND} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_and_check.cmake)
+    # cmake -D... -P run_and_check.cmake: the definitions must come before -P; COMMAND
+    # separates its words with '|' because add_test would split a ';' list into arguments.
+    function(add_example_test name)
+        add_test(NAME ${name} COMMAND ${CMAKE_COMMAND} ${ARGN} -P ${CMAKE_CURRENT_SOURCE_DIR}/run_and_check.cmake)
+    endfunction()
     set(out ${CMAKE_CURRENT_BINARY_DIR}/test-out)
     file(MAKE_DIRECTORY ${out})
 
-    add_test(NAME raycast_writes_images
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:raycast>;${scenes}/tetrahedra.off;--size;40x30;--out;${out}/t.pgm;--heatmap;${out}/t-cost.pgm"
-                -DPGM=${out}/t.pgm -DPGM_SIZE=40x30 "-DEXPECT_OUTPUT=Mrays/s.*hit fraction 0\\.[0-9]*[1-9]")
-    add_test(NAME raycast_writes_heatmap
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:raycast>;${scenes}/tetrahedra.off;--size=17x9;--out;${out}/h.pgm;--heatmap;${out}/h-cost.pgm;--split;median;--leaf;1;--scalar;double;--threads;3"
-                -DPGM=${out}/h-cost.pgm -DPGM_SIZE=17x9 "-DEXPECT_OUTPUT=split median, leaf <= 1, double")
-    add_test(NAME raycast_rejects_unknown_option
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:raycast>;--frobnicate" -DEXPECT_EXIT=2
-                "-DEXPECT_OUTPUT=unknown option '--frobnicate'")
-    add_test(NAME raycast_rejects_bad_leaf
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:raycast>;--leaf;3" -DEXPECT_EXIT=2 "-DEXPECT_OUTPUT=--leaf: '3'")
-    add_test(NAME raycast_reports_missing_file
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:raycast>;${scenes}/no-such-scene.off;--out;${out}/m.pgm"
-                -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=raycast: error: .*no-such-scene\\.off")
-    add_test(NAME raycast_reports_malformed_file
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:raycast>;${scenes}/malformed.off;--out;${out}/bad.pgm"
-                -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=raycast: error: .*malformed\\.off:7")
-    add_test(NAME bvh_view_writes_boxes_and_rays
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:bvh_view>;${scenes}/tetrahedra.off;--depth;0..2;--rays;3;--out;${out}/view"
-                -DOFF=${out}/view-boxes.off "-DEXPECT_OUTPUT=[1-9][0-9]* boxes of depth 0\\.\\.2.*9 rays")
-    add_test(NAME bvh_view_rejects_bad_depth
-        COMMAND ${check} "-DCOMMAND=$<TARGET_FILE:bvh_view>;--depth;3..1" -DEXPECT_EXIT=2
-                "-DEXPECT_OUTPUT=--depth: '3..1' is an empty range")
+    add_example_test(raycast_writes_images
+        "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/tetrahedra.off|--size|40x30|--out|${out}/t.pgm|--heatmap|${out}/t-cost.pgm"
+        -DPGM=${out}/t.pgm -DPGM_SIZE=40x30 "-DEXPECT_OUTPUT=Mrays/s.*hit fraction 0\\.[0-9]*[1-9]")
+    add_example_test(raycast_writes_heatmap
+        "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/tetrahedra.off|--size=17x9|--out|${out}/h.pgm|--heatmap|${out}/h-cost.pgm|--split|median|--leaf|1|--scalar|double|--threads|3"
+        -DPGM=${out}/h-cost.pgm -DPGM_SIZE=17x9 "-DEXPECT_OUTPUT=split median, leaf <= 1, double")
+    add_example_test(raycast_rejects_unknown_option
+        "-DCOMMAND=$<TARGET_FILE:raycast>|--frobnicate" -DEXPECT_EXIT=2
+        "-DEXPECT_OUTPUT=unknown option '--frobnicate'")
+    add_example_test(raycast_rejects_bad_leaf
+        "-DCOMMAND=$<TARGET_FILE:raycast>|--leaf|3" -DEXPECT_EXIT=2 "-DEXPECT_OUTPUT=--leaf: '3'")
+    add_example_test(raycast_reports_missing_file
+        "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/no-such-scene.off|--out|${out}/m.pgm"
+        -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=raycast: error: .*no-such-scene\\.off")
+    add_example_test(raycast_reports_malformed_file
+        "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/malformed.off|--out|${out}/bad.pgm"
+        -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=raycast: error: .*malformed\\.off:7")
+    add_example_test(bvh_view_writes_boxes_and_rays
+        "-DCOMMAND=$<TARGET_FILE:bvh_view>|${scenes}/tetrahedra.off|--depth|0..2|--rays|3|--out|${out}/view"
+        -DOFF=${out}/view-boxes.off "-DEXPECT_OUTPUT=[1-9][0-9]* boxes of depth 0\\.\\.2.*9 rays")
+    add_example_test(bvh_view_rejects_bad_depth
+        "-DCOMMAND=$<TARGET_FILE:bvh_view>|--depth|3..1" -DEXPECT_EXIT=2
+        "-DEXPECT_OUTPUT=--depth: '3..1' is an empty range")
 endif()

@@ -1,6 +1,6 @@
 # Runs one example command and checks its outcome; used by the ctest entries in
 # CMakeLists.txt (cmake -P, so the checks need no shell).
-#   -DCOMMAND="prog;arg;..."   what to run
+#   -DCOMMAND="prog|arg|..."   what to run, words separated by |
 #   -DEXPECT_EXIT=0|nonzero    expected exit status (default 0)
 #   -DEXPECT_OUTPUT=regex      must match stdout + stderr (optional)
 #   -DPGM=path -DPGM_SIZE=WxH  a binary PGM of that size must exist afterwards (optional)
@@ -11,7 +11,8 @@ endif()
 foreach(file ${PGM} ${OFF})
     file(REMOVE ${file})
 endforeach()
-execute_process(COMMAND ${COMMAND} RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
+string(REPLACE "|" ";" command "${COMMAND}")
+execute_process(COMMAND ${command} RESULT_VARIABLE status OUTPUT_VARIABLE out ERROR_VARIABLE err)
 message("${out}${err}")
 if(EXPECT_EXIT STREQUAL "nonzero")
     if(status EQUAL 0)
