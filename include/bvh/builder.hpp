@@ -14,6 +14,7 @@
 
 #include "bvh/build_options.hpp"
 #include "bvh/node.hpp"
+#include "bvh/split/lane_box.hpp"
 #include "bvh/split/split.hpp"
 
 namespace bvh::detail {
@@ -54,11 +55,12 @@ private:
 
     void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
                     std::size_t depth) {
-        Aabb<T> bounds, centroid_bounds;
+        LaneBox<T> lane_bounds, lane_centroids;
         for (std::size_t i = begin; i < end; ++i) {
-            bounds.extend(refs_[i].bounds);
-            centroid_bounds.extend(refs_[i].centroid);
+            lane_bounds.extend(LaneBox<T>(refs_[i].bounds));
+            lane_centroids.extend(LaneBox<T>(refs_[i].centroid));
         }
+        const Aabb<T> bounds = lane_bounds.aabb(), centroid_bounds = lane_centroids.aabb();
         nodes[node].bounds = bounds;
         const std::size_t count = end - begin;
         const auto make_leaf = [&] {

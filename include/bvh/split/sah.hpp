@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cstddef>
 
+#include "bvh/split/lane_box.hpp"
 #include "bvh/split/split.hpp"
 
 namespace bvh {
@@ -14,16 +15,19 @@ namespace bvh {
 /// costs are the same for the scene scaled by any power of two, and never overflow.
 template <class T>
 struct SahNode {
-    T unit;           ///< largest extent of the node box (0 when all primitives are one point)
-    double area;      ///< normalised half area of the node box
+    T unit;          ///< largest extent of the node box (0 when all primitives are one point)
+    T inverse_unit;  ///< 1 / unit (0 when unit is 0); extents are multiplied by it
+    double area;     ///< half area of the node box in units of `unit`
     const BuildOptions& options;
 
     explicit SahNode(const SplitTask<T>& task)
         : unit(std::max({task.bounds.extent().x, task.bounds.extent().y, task.bounds.extent().z})),
-          area(unit > 0 ? double(normalised_half_area(task.bounds, unit)) : 0.0),
+          inverse_unit(unit > 0 ? T(1) / unit : T(0)),
+          area(half_area(task.bounds)),
           options(task.options) {}
 
-    double half_area(const Aabb<T>& box) const { return double(normalised_half_area(box, unit)); }
+    double half_area(const Aabb<T>& box) const { return double(LaneBox<T>(box).half_area(inverse_unit)); }
+    double half_area(const LaneBox<T>& box) const { return double(box.half_area(inverse_unit)); }
 
     /// Expected cost of splitting, given sum(area_child * count_child) over both children.
     double split_cost(double weighted_child_area) const {

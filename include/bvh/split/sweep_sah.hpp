@@ -10,6 +10,7 @@
 #include <optional>
 #include <vector>
 
+#include "bvh/split/lane_box.hpp"
 #include "bvh/split/sah.hpp"
 #include "bvh/split/split.hpp"
 
@@ -38,15 +39,16 @@ struct SweepSahSplit {
             if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
             std::sort(task.begin, task.end, by_axis(axis));
             sorted_axis = axis;
-            Aabb<T> right;
+            LaneBox<T> right;
             for (std::size_t i = n - 1; i > 0; --i) {
-                right.extend(task.begin[i].bounds);
+                right.extend(LaneBox<T>(task.begin[i].bounds));
                 right_weighted[i] = sah.half_area(right) * double(n - i);
             }
-            Aabb<T> left;
+            LaneBox<T> left;
             for (std::size_t i = 1; i < n; ++i) {
-                left.extend(task.begin[i - 1].bounds);
-                const double cost = sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
+                left.extend(LaneBox<T>(task.begin[i - 1].bounds));
+                const double cost =
+                    sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
                 if (cost < best_cost) {
                     best_cost = cost;
                     best_axis = axis;
