@@ -64,9 +64,15 @@ template <class T>
 using PolicyConfigs = decltype(std::tuple_cat(LeafConfigs<bvh::MidpointSplit, T>{}, LeafConfigs<bvh::MedianSplit, T>{},
                                               LeafConfigs<bvh::BinnedSahSplit<>, T>{},
                                               LeafConfigs<bvh::SweepSahSplit, T>{}));
+#ifndef BVH_TEST_FEW_CONFIGS
 /// All 40 configurations, for TEMPLATE_LIST_TEST_CASE.
 using AllConfigs = decltype(std::tuple_cat(PolicyConfigs<float>{}, PolicyConfigs<double>{}));
 static_assert(std::tuple_size_v<AllConfigs> == 40);
+#else
+// Quick local builds (e.g. trying deliberate breaks of the library): four configurations.
+using AllConfigs = std::tuple<Config<bvh::MidpointSplit, 1, float>, Config<bvh::MedianSplit, 2, double>,
+                              Config<bvh::BinnedSahSplit<>, 4, float>, Config<bvh::SweepSahSplit, 16, double>>;
+#endif
 
 template <class Policy, class T, class F>
 void for_each_leaf_size(F& f) {
@@ -82,10 +88,16 @@ void for_each_leaf_size(F& f) {
 /// runs each test case in its own process, so a cache does not outlive a test case).
 template <class T, class F>
 void for_each_config(F&& f) {
+#ifndef BVH_TEST_FEW_CONFIGS
     for_each_leaf_size<bvh::MidpointSplit, T>(f);
     for_each_leaf_size<bvh::MedianSplit, T>(f);
     for_each_leaf_size<bvh::BinnedSahSplit<>, T>(f);
     for_each_leaf_size<bvh::SweepSahSplit, T>(f);
+#else
+    f(Config<bvh::MidpointSplit, 1, T>{});
+    f(Config<bvh::BinnedSahSplit<>, 4, T>{});
+    f(Config<bvh::SweepSahSplit, 16, T>{});
+#endif
 }
 
 // ---------------------------------------------------------------------------------------

@@ -123,7 +123,7 @@ public:
         ReferenceHit best;
         best.near_miss = cull_;
         if (!bvh::is_valid(ray)) return best;
-        const Prepared r(ray);
+        const Prepared r(ray, cull_);
         std::vector<Candidate> candidates;
         for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
             if (!near(r, boxes_[i])) continue;
@@ -156,7 +156,7 @@ public:
         ReferenceAnyHit answer;
         answer.margin = cull_;
         if (!bvh::is_valid(ray)) return answer;
-        const Prepared r(ray);
+        const Prepared r(ray, cull_);
         Wide best_hit = -1, nearest_miss = cull_;
         for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
             if (!near(r, boxes_[i])) continue;
@@ -189,7 +189,7 @@ public:
     /// below the tolerance and the library's triangle is itself a near hit at its t.
     Verdict judge(const bvh::Ray<T>& ray, const ReferenceHit& ref, const std::optional<bvh::Hit<T>>& hit,
                   Wide tolerance) const {
-        const Prepared r(ray);
+        const Prepared r(ray, cull_);
         const auto t_ok = [&](Wide t_reference, Wide t_library, Wide cosine) {
             // A grazing ray meets the plane at an ill-conditioned t: allow 1/cos more.
             return std::fabs(t_library - t_reference) * r.length <= tolerance / std::max(cosine, Wide(1e-4));
@@ -225,15 +225,17 @@ private:
     };
     struct Prepared {
         Wide o[3], d[3], tmin, tmax, length;
-        double fast_o[3], fast_d[3];  // the same in double, for the cheap culling test
-        explicit Prepared(const bvh::Ray<T>& ray) : tmin(ray.tmin), tmax(ray.tmax) {
+        double fast_o[3], fast_d[3], inverse[3], range_slack = 0;  // for the cheap culling test
+        Prepared(const bvh::Ray<T>& ray, Wide cull) : tmin(ray.tmin), tmax(ray.tmax) {
             for (int axis = 0; axis < 3; ++axis) {
                 o[axis] = ray.origin[axis];
                 d[axis] = ray.direction[axis];
                 fast_o[axis] = double(ray.origin[axis]);
                 fast_d[axis] = double(ray.direction[axis]);
+                inverse[axis] = 1 / fast_d[axis];
             }
             length = std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+            range_slack = 2 * double(cull / length);
         }
     };
     struct Candidate {
@@ -247,7 +249,8 @@ private:
 
     /// False when the ray segment stays farther than cull_ from the triangle's box, i.e. the
     /// triangle is missed by more than any margin we report.
-    /// Computed in double (fast); its rounding is far below cull_, which is at least 64 ulps.
+    /// Computed in double with the reciprocal direction (fast); its rounding is far below
+    /// cull_, which is at least 64 ulps of the scene's coordinates.
     bool near(const Prepared& r, const Box& box) const {
         const double cull = double(cull_);
         double enter = double(r.tmin), exit = double(r.tmax);
@@ -257,13 +260,12 @@ private:
                 if (lo > 0 || hi < 0) return false;
                 continue;
             }
-            double t0 = lo / r.fast_d[axis], t1 = hi / r.fast_d[axis];
-            if (t0 > t1) std::swap(t0, t1);
-            enter = std::max(enter, t0);
-            exit = std::min(exit, t1);
+            const double t0 = lo * r.inverse[axis], t1 = hi * r.inverse[axis];
+            enter = std::max(enter, std::min(t0, t1));
+            exit = std::min(exit, std::max(t0, t1));
         }
         // The range ends are widened too (twice cull_ along the ray).
-        return enter <= exit + 2 * cull / double(r.length);
+        return enter <= exit + r.range_slack;
     }
 
     /// The Pluecker test: the sign of dot(d, cross(a, b)) (a, b = edge ends relative to the
