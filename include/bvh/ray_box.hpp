@@ -2,6 +2,8 @@
 /// \file ray_box.hpp
 /// The conservative ray/box slab test (Ize 2013, "Robust BVH Ray Traversal").
 
+#include <algorithm>
+
 #include "bvh/aabb.hpp"
 #include "bvh/config.hpp"
 #include "bvh/ray.hpp"
@@ -38,7 +40,6 @@ struct BoxRay {
     /// touches (Ize 2013, pbrt-v4). The pad is applied once to the smallest exit distance,
     /// which is the same as padding each (multiplication by a positive constant is monotone).
     BVH_ALWAYS_INLINE bool intersect(const Aabb<T>& box, T& entry) const {
-        constexpr T pad = 1 + 2 * gamma_bound<T>(3);
         const T enter_x = ((box.*near_x).x - origin.x) * inverse_direction.x;
         const T enter_y = ((box.*near_y).y - origin.y) * inverse_direction.y;
         const T enter_z = ((box.*near_z).z - origin.z) * inverse_direction.z;
@@ -49,7 +50,15 @@ struct BoxRay {
         const T t_enter = robust_max(enter_z, robust_max(enter_y, robust_max(enter_x, tmin)));
         const T t_exit = robust_min(exit_z, robust_min(exit_y, robust_min(exit_x, std::numeric_limits<T>::infinity())));
         entry = t_enter;
-        return t_enter <= robust_min(t_exit * pad, tmax);
+        return t_enter <= padded_far(robust_min(t_exit, tmax));
+    }
+
+    /// `t` moved away from the ray's start by 2 gamma(3) |t|: multiplying a negative exit
+    /// (tmin < 0) by 1 + 2 gamma(3) would shrink the interval instead. tmax is padded too, so a
+    /// segment ending exactly on a box (t = tmax) still enters it; primitives check tmax exactly.
+    static BVH_ALWAYS_INLINE T padded_far(T t) {
+        constexpr T pad = 1 + 2 * gamma_bound<T>(3);
+        return std::max(t * pad, t * (2 - pad));
     }
 };
 

@@ -143,7 +143,9 @@ public:
             BoxRay<Scalar> box_ray;
             Visitor& user;
             bool enter(const Aabb<Scalar>& box, Scalar& entry) const { return box_ray.intersect(box, entry); }
-            Scalar cutoff() const { return ray.tmax; }
+            // Padded like the box test: a node whose rounded entry exceeds tmax by less than the
+            // pad may still hold a primitive at exactly t = tmax.
+            Scalar cutoff() const { return BoxRay<Scalar>::padded_far(ray.tmax); }
             bool leaf(const Primitive& primitive, std::uint32_t id) {
                 const bool stop = user(primitive, id, ray);
                 box_ray.tmax = ray.tmax;
