@@ -38,6 +38,16 @@ struct WatertightRay {
     /// floats is exact there, so the edge shared by two triangles gets the same value (up to
     /// sign) in both and the test is watertight without the float-then-double fallback of the
     /// paper, and coordinates from 1e-19 to 1e19 neither overflow nor underflow.
+    /// True when cross(p1 - p0, p2 - p0) is zero. Exact for float vertices (differences and
+    /// products of floats are exact in double unless exponents differ by more than 29); for
+    /// double vertices exact when the coordinates need at most 26 significant bits.
+    static bool is_degenerate(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) {
+        using W = double;
+        const W e1x = W(p1.x) - W(p0.x), e1y = W(p1.y) - W(p0.y), e1z = W(p1.z) - W(p0.z);
+        const W e2x = W(p2.x) - W(p0.x), e2y = W(p2.y) - W(p0.y), e2z = W(p2.z) - W(p0.z);
+        return e1y * e2z == e1z * e2y && e1z * e2x == e1x * e2z && e1x * e2y == e1y * e2x;
+    }
+
     std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
         using W = double;  // wide type; for T = double it is T itself
         const Vec3<T> a = p0 - origin, b = p1 - origin, c = p2 - origin;
@@ -55,7 +65,11 @@ struct WatertightRay {
         if (!(t >= W(tmin) && t <= W(tmax))) return std::nullopt;
         const T t_out = T(t);
         // Rounding to T may step just outside the interval; keep the promise t in [tmin, tmax].
-        if (!(t_out >= tmin && t_out <= tmax)) return std::nullopt;
+        // An infinite t (tiny direction, huge distance: t overflows T) is no hit either.
+        if (!(t_out >= tmin && t_out <= tmax) || std::isinf(t_out)) return std::nullopt;
+        // The shear's rounding can give a zero-area triangle (exactly collinear vertices) a tiny
+        // non-zero det; its exact 3D cross product rejects it. Checked only on the rare hit path.
+        if (is_degenerate(p0, p1, p2)) return std::nullopt;
         return Hit<T>{0, t_out, T(v / det), T(w / det)};
     }
 };
