@@ -10,8 +10,10 @@ namespace bvh {
 struct BuildOptions {
     /// Worker threads; 0 = all hardware threads. The tree is the same for every value.
     std::size_t threads = 0;
-    /// SAH cost of visiting an inner node, relative to intersection_cost.
-    double traversal_cost = 1.0;
+    /// SAH cost of visiting an inner node (testing its two child boxes), relative to
+    /// intersection_cost. Measured on the bunny and armadillo: trace speed is flat for 1.5..3,
+    /// and 2 builds faster with 35% fewer nodes than 1 (benchmarks in README).
+    double traversal_cost = 2.0;
     /// SAH cost of testing one primitive.
     double intersection_cost = 1.0;
     /// Subtrees smaller than this are built on the thread that reached them.
