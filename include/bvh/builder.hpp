@@ -14,6 +14,7 @@
 
 #include "bvh/build_options.hpp"
 #include "bvh/node.hpp"
+#include "bvh/parallel.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/split.hpp"
 
@@ -37,17 +38,22 @@ public:
         std::vector<Node> nodes;
         if (refs.empty()) return nodes;
         Builder builder(refs, options, policy);
-        nodes.reserve(2 * (refs.size() / MaxLeafSize) + 1);
+        nodes.reserve(expected_nodes(refs.size()));
         nodes.emplace_back();
         builder.build_node(nodes, 0, 0, refs.size(), 0);
         return nodes;
     }
 
 private:
+    /// Leaves average about half the cap (SAH stops early): reserve for that, within the
+    /// 2n - 1 nodes of a tree of single-primitive leaves.
+    static std::size_t expected_nodes(std::size_t count) {
+        return std::min(2 * count - 1, 4 * (count / MaxLeafSize) + 1);
+    }
+
     Builder(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy)
         : refs_(refs), options_(options), policy_(policy) {
-        const std::size_t hardware = std::max(1u, std::thread::hardware_concurrency());
-        spare_threads_ = (options.threads == 0 ? hardware : options.threads) - 1;
+        spare_threads_ = resolve_threads(options.threads) - 1;
         // The invariant depth + levels_to_leaves(count) <= max_depth holds at the root and is
         // kept by every split, so no leaf is deeper than max_depth (<= 64, the traversal stack).
         max_depth_ = std::clamp<std::size_t>(options.max_depth, levels_to_leaves(refs.size(), MaxLeafSize), 64);
@@ -104,7 +110,7 @@ private:
     void build_in_parallel(std::vector<Node>& nodes, std::uint32_t left, std::size_t begin, std::size_t middle,
                            std::size_t end, std::size_t depth) {
         std::vector<Node> right_nodes(1);
-        right_nodes.reserve(2 * ((end - middle) / MaxLeafSize) + 1);
+        right_nodes.reserve(expected_nodes(end - middle));
         std::exception_ptr failure;
         std::thread worker([&] {
             try {

@@ -18,6 +18,7 @@
 #include "bvh/builder.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/node.hpp"
+#include "bvh/parallel.hpp"
 #include "bvh/primitive.hpp"
 #include "bvh/ray.hpp"
 #include "bvh/ray_box.hpp"
@@ -42,6 +43,8 @@ public:
     static constexpr std::size_t max_leaf_triangles = MaxLeafTriangles;  ///< MAX_LEAF_TRIANGLES
     /// Entries of the traversal stack: one per level, and no leaf is deeper than 64.
     static constexpr std::size_t stack_size = 64;
+    /// Loops over fewer items than this (validation, leaf-order gather) stay on one thread.
+    static constexpr std::size_t parallel_items = 1 << 16;
 
     /// The empty tree: every query answers "nothing".
     Bvh() = default;
@@ -54,23 +57,39 @@ public:
         if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
                                         std::to_string(primitives.size()) + ")");
+        const std::size_t threads = detail::resolve_threads(options.threads);
         std::vector<PrimitiveRef<Scalar>> refs(primitives.size());
-        for (std::size_t i = 0; i < primitives.size(); ++i) {
-            const Aabb<Scalar> box = primitives[i].bounds();
-            const Vec3<Scalar> centroid = primitives[i].centroid();
-            if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
-                throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
-            if (box.empty())
-                throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
-            refs[i] = {box, centroid, std::uint32_t(i)};
-        }
+        // Chunks run in index order and each stops at its first bad primitive, so the error
+        // (the first one rethrown) names the lowest bad index, as a serial loop would.
+        detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) {
+                const Aabb<Scalar> box = primitives[i].bounds();
+                const Vec3<Scalar> centroid = primitives[i].centroid();
+                if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
+                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
+                if (box.empty())
+                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
+                refs[i] = {box, centroid, std::uint32_t(i)};
+            }
+        });
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
         nodes_.shrink_to_fit();
-        primitives_.reserve(primitives.size());
-        original_index_.reserve(primitives.size());
-        for (const auto& ref : refs) {
-            primitives_.push_back(std::move(primitives[ref.index]));
-            original_index_.push_back(ref.index);
+        original_index_.resize(refs.size());
+        if constexpr (std::is_default_constructible_v<Primitive>) {
+            // Gathering primitives into leaf order is a random read of the whole input.
+            primitives_.resize(refs.size());
+            detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) {
+                    primitives_[i] = std::move(primitives[refs[i].index]);
+                    original_index_[i] = refs[i].index;
+                }
+            });
+        } else {
+            primitives_.reserve(refs.size());
+            for (std::size_t i = 0; i < refs.size(); ++i) {
+                primitives_.push_back(std::move(primitives[refs[i].index]));
+                original_index_[i] = refs[i].index;
+            }
         }
     }
 
