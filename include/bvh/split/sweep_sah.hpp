@@ -6,6 +6,10 @@
 
 #include <algorithm>
 #include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <type_traits>
+#include <utility>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -22,33 +26,30 @@ struct SweepSahSplit {
         const SahNode<T> sah(task);
         const std::size_t n = task.size();
         if (n < 2 || !(sah.area > 0)) return std::nullopt;
-        // Scratch reused across nodes of one thread: no allocation per node once warm.
+        // Centroids are sorted as (key, position) pairs by an LSD radix sort: O(n) per node,
+        // so O(n log n) for the tree. Scratch is reused per thread.
+        thread_local std::vector<Keyed<T>> order[3], scratch;
         thread_local std::vector<double> right_weighted;
         right_weighted.resize(n);
-        const auto by_axis = [](int axis) {
-            // Ties broken by input index: the order, hence the tree, is fully determined.
-            return [axis](const PrimitiveRef<T>& a, const PrimitiveRef<T>& b) {
-                return a.centroid[axis] < b.centroid[axis] ||
-                       (a.centroid[axis] == b.centroid[axis] && a.index < b.index);
-            };
-        };
+        const PrimitiveRef<T>* refs = task.begin;
         double best_cost = std::numeric_limits<double>::infinity();
-        int best_axis = -1, sorted_axis = -1;
+        int best_axis = -1;
         std::size_t best_count = 0;
         for (int axis = 0; axis < 3; ++axis) {
             if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
-            std::sort(task.begin, task.end, by_axis(axis));
-            sorted_axis = axis;
+            std::vector<Keyed<T>>& sorted = order[axis];
+            sorted.resize(n);
+            for (std::size_t i = 0; i < n; ++i) sorted[i] = {sortable_bits(refs[i].centroid[axis]), std::uint32_t(i)};
+            radix_sort(sorted, scratch);
             LaneBox<T> right;
             for (std::size_t i = n - 1; i > 0; --i) {
-                right.extend(LaneBox<T>(task.begin[i].bounds));
+                right.extend(LaneBox<T>(refs[sorted[i].position].bounds));
                 right_weighted[i] = sah.half_area(right) * double(n - i);
             }
             LaneBox<T> left;
             for (std::size_t i = 1; i < n; ++i) {
-                left.extend(LaneBox<T>(task.begin[i - 1].bounds));
-                const double cost =
-                    sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
+                left.extend(LaneBox<T>(refs[sorted[i - 1].position].bounds));
+                const double cost = sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
                 if (cost < best_cost) {
                     best_cost = cost;
                     best_axis = axis;
@@ -57,8 +58,55 @@ struct SweepSahSplit {
             }
         }
         if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
-        if (sorted_axis != best_axis) std::sort(task.begin, task.end, by_axis(best_axis));
+        // Reorder the references into the best axis' order.
+        thread_local std::vector<PrimitiveRef<T>> copy;
+        copy.assign(task.begin, task.end);
+        const std::vector<Keyed<T>>& sorted = order[best_axis];
+        for (std::size_t i = 0; i < n; ++i) task.begin[i] = copy[sorted[i].position];
         return Split<T>{best_axis, task.begin[best_count].centroid[best_axis], best_count};
+    }
+
+private:
+    template <class T>
+    using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+
+    template <class T>
+    struct Keyed {
+        Bits<T> key;
+        std::uint32_t position;
+    };
+
+    /// The bits of `x` as an unsigned integer that orders like x (-0 just below +0).
+    template <class T>
+    static Bits<T> sortable_bits(T x) {
+        Bits<T> bits;
+        std::memcpy(&bits, &x, sizeof bits);
+        constexpr Bits<T> sign = Bits<T>(1) << (8 * sizeof(T) - 1);
+        return (bits & sign) ? ~bits : bits | sign;
+    }
+
+    /// Stable sort on `key` (LSD radix, 11 bits a pass, for large inputs); equal keys keep their
+    /// order, which the build determines, so the tree does not depend on the thread count.
+    template <class T>
+    static void radix_sort(std::vector<Keyed<T>>& items, std::vector<Keyed<T>>& scratch) {
+        if (items.size() < 1024) {  // the histograms cost more than a comparison sort here
+            std::sort(items.begin(), items.end(), [](const Keyed<T>& a, const Keyed<T>& b) {
+                return a.key < b.key || (a.key == b.key && a.position < b.position);
+            });
+            return;
+        }
+        constexpr int digit_bits = 11;
+        constexpr std::size_t buckets = std::size_t(1) << digit_bits;
+        scratch.resize(items.size());
+        for (int shift = 0; shift < int(8 * sizeof(Bits<T>)); shift += digit_bits) {
+            std::size_t offsets[buckets] = {};
+            for (const auto& item : items) ++offsets[(item.key >> shift) & (buckets - 1)];
+            if (offsets[items[0].key >> shift & (buckets - 1)] == items.size()) continue;  // one digit value
+            std::size_t sum = 0;
+            for (std::size_t& offset : offsets) sum += std::exchange(offset, sum);
+            for (const auto& item : items) scratch[offsets[(item.key >> shift) & (buckets - 1)]++] = item;
+            items.swap(scratch);
+        }
     }
 };
 
