@@ -109,7 +109,7 @@ Scene& scene_with_reference(const std::string& name) {
 const Triangles& scaling_soup(std::size_t n) {
     static std::map<std::size_t, Triangles> cache;
     auto found = cache.find(n);
-    if (found == cache.end()) found = cache.emplace(n, soup(n, 4242u)).first;
+    if (found == cache.end()) found = cache.emplace(n, soup(n, soup_seed)).first;
     return found->second;
 }
 

@@ -29,8 +29,8 @@ namespace bench {
 /// Run-wide settings, from the command line (see main.cpp).
 struct Options {
     bool full = false;                 ///< the whole matrix instead of the quick subset
-    std::size_t image_size = 256;      ///< primary rays: image_size^2; incoherent rays as many
-    std::size_t error_rays = 1024;     ///< closest-hit rays judged against the reference (half primary, half incoherent)
+    std::size_t image_size = 128;      ///< primary rays: image_size^2; incoherent rays as many
+    std::size_t error_rays = 512;      ///< closest-hit rays judged against the reference (half primary, half incoherent)
     unsigned threads = std::max(1u, std::thread::hardware_concurrency());  ///< "all cores"
 };
 Options& options();

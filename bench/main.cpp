@@ -6,10 +6,12 @@
 //   --full            the whole matrix (every policy x leaf x scalar, all scenes, 4M scaling)
 //   --off=PATH        also measure this OFF mesh (repeatable; scene name = file name stem)
 //   --scenes=A,B      only these scenes (names as printed by --list)
-//   --image=N         primary rays N x N (default 256 quick, 512 full), as many incoherent
-//   --error-rays=N    closest-hit rays judged against the brute force (default 1024)
+//   --image=N         primary rays N x N (default 128 quick, 512 full), as many incoherent
+//   --error-rays=N    closest-hit rays judged against the brute force (default 512 quick,
+//                     2048 full; half as many shadow rays)
 //   --no-scaling      skip the build-time-vs-N runs
 //   --list            print the scenes and exit
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -20,12 +22,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include <bvh/mesh.hpp>
-#if __has_include(<bvh/io/off.hpp>)
 #include <bvh/io/off.hpp>
-#else
-#include <bvh/io/off_read.hpp>
-#endif
+#include <bvh/mesh.hpp>
 #include <bvh_support/scenes.hpp>
 
 #include "configs.hpp"
@@ -75,22 +73,28 @@ void register_ours(const std::string& scene, const std::string& policy, std::siz
         register_float(scene, policy, leaf, moller, plan);
 }
 
-/// The quick subset: every policy at leaf 4 in float; leaf sizes for the two SAH builders;
-/// double and Möller–Trumbore at the default configuration; all cores for the default only.
-void register_quick(const std::string& scene) {
+/// The quick subset (`make bench`, a few minutes on 2 cores): every policy at leaf 4 in
+/// float; on small scenes the leaf sizes of binned and sweep SAH (the latter for the SAH
+/// excess); double and Möller–Trumbore at the default configuration; all cores for the
+/// default configuration only. Big scenes trace the three main queries only.
+void register_quick(const std::string& scene, bool big) {
     // Plans are built whole (copy-constructed vectors): g++ 12 -O3 warns falsely (-Wnonnull)
     // on assigning to an empty std::vector<Query>.
+    const std::vector<Query>& queries = big ? main_queries : all_queries;
     for (const auto& policy : policies) {
         const bool is_default = policy == "binned16";
         register_ours(scene, policy, 4, false, false,
-                      Plan{true, true, all_queries, is_default ? all_queries : std::vector<Query>{}, true});
+                      Plan{true, is_default, is_default ? all_queries : queries,
+                           is_default ? all_queries : std::vector<Query>{}, true});
     }
-    for (const std::string policy : {"binned16", "sweep"})
-        for (const std::size_t leaf : {1, 2, 8, 16})
-            register_ours(scene, policy, leaf, false, false, Plan{true, false, main_queries, {}, true});
-    register_ours(scene, "binned16", 4, true, false, Plan{true, false, all_queries, {}, true});
+    // Leaf sizes on small scenes only: on the 1M scenes they would cost a minute of builds.
+    if (!big)
+        for (const std::string policy : {"binned16", "sweep"})
+            for (const std::size_t leaf : {1, 2, 8, 16})
+                register_ours(scene, policy, leaf, false, false, Plan{true, false, main_queries, {}, true});
+    register_ours(scene, "binned16", 4, true, false, Plan{true, false, queries, {}, true});
     // Möller–Trumbore: no build benchmark, its boxes and hence its tree are the watertight one's.
-    const Plan moller{false, false, all_queries, {}, true};
+    const Plan moller{false, false, queries, {}, true};
     register_ours(scene, "binned16", 4, false, true, moller);
     register_ours(scene, "binned16", 4, true, true, moller);
 }
@@ -105,9 +109,12 @@ void register_full(const std::string& scene) {
             register_ours(scene, policy, 4, is_double, true, Plan{false, false, all_queries, {}, true});
 }
 
-void register_embree_all(const std::string& scene, bool full) {
+void register_embree_all(const std::string& scene, bool full, bool big) {
     register_embree(scene, "medium", Plan{true, true, all_queries, all_queries, true});
-    register_embree(scene, "high", Plan{true, true, all_queries, full ? all_queries : std::vector<Query>{}, true});
+    // Quick runs skip timing Embree's slow high-quality build on big scenes (its trees are
+    // still built once and traced).
+    register_embree(scene, "high",
+                    Plan{full || !big, full, all_queries, full ? all_queries : std::vector<Query>{}, true});
 }
 
 }  // namespace
@@ -115,7 +122,7 @@ void register_embree_all(const std::string& scene, bool full) {
 int main(int argc, char** argv) {
     Options& opts = options();
     std::vector<std::string> off_files, only;
-    bool scaling = true, list = false, image_given = false;
+    bool scaling = true, list = false, image_given = false, error_rays_given = false;
     std::vector<char*> rest{argv[0]};
     for (int i = 1; i < argc; ++i) {
         const char* arg = argv[i];
@@ -132,6 +139,7 @@ int main(int argc, char** argv) {
             image_given = true;
         } else if (starts_with(arg, "--error-rays=")) {
             opts.error_rays = std::stoul(arg + 13);
+            error_rays_given = true;
         } else if (std::strcmp(arg, "--no-scaling") == 0) {
             scaling = false;
         } else if (std::strcmp(arg, "--list") == 0) {
@@ -140,17 +148,19 @@ int main(int argc, char** argv) {
             rest.push_back(argv[i]);
         }
     }
-    if (opts.full && !image_given) opts.image_size = 512;
+    if (!image_given) opts.image_size = opts.full ? 512 : 128;
+    if (!error_rays_given) opts.error_rays = opts.full ? 2048 : 512;
     int rest_count = int(rest.size());
     benchmark::Initialize(&rest_count, rest.data());
     if (benchmark::ReportUnrecognizedArguments(rest_count, rest.data())) return 1;
 
     // Scenes: the real meshes when present, then the generated ones (fixed seeds).
-    std::vector<std::string> quick_scenes, full_scenes;
-    const auto add = [&](const std::string& name, std::function<Triangles()> make, bool quick) {
+    std::vector<std::string> quick_scenes, full_scenes, big_scenes;
+    const auto add = [&](const std::string& name, std::function<Triangles()> make, bool quick, bool big = false) {
         add_scene(name, std::move(make));
         full_scenes.push_back(name);
         if (quick) quick_scenes.push_back(name);
+        if (big) big_scenes.push_back(name);
     };
     namespace fs = std::filesystem;
     const bool have_bunny = fs::exists(mesh_path("stanford-bunny.off"));
@@ -164,9 +174,10 @@ int main(int argc, char** argv) {
     const auto object = [have_bunny] {
         return have_bunny ? load(mesh_path("stanford-bunny.off")) : bvh_support::icosphere<float>(6);
     };
-    add("instanced16", [object] { return instanced16(object()); }, true);
-    add("soup1M", [] { return soup(std::size_t(1) << 20, 1u); }, true);
-    add("stadium", [object] { return teapot_in_stadium(512, object()); }, false);
+    add("instanced16", [object] { return instanced16(object()); }, true, true);
+    // The scaling runs use the same generator and seed, so soup1M is their 1M point too.
+    add("soup1M", [] { return soup(std::size_t(1) << 20, soup_seed); }, true, true);
+    add("stadium", [object] { return teapot_in_stadium(512, object()); }, false, true);
     add("slivers", [] { return slivers(std::size_t(1) << 18, 2u); }, false);
     for (const auto& path : off_files) {
         const std::string name = fs::path(path).stem().string();
@@ -180,14 +191,17 @@ int main(int argc, char** argv) {
     std::vector<std::string> chosen = opts.full ? full_scenes : quick_scenes;
     if (!only.empty()) chosen = only;
     for (const auto& name : chosen) {
+        const bool big = std::find(big_scenes.begin(), big_scenes.end(), name) != big_scenes.end();
         if (opts.full)
             register_full(name);
         else
-            register_quick(name);
-        register_embree_all(name, opts.full);
+            register_quick(name, big);
+        register_embree_all(name, opts.full, big);
     }
     if (scaling) {
-        std::vector<std::size_t> sizes = {1 << 10, 1 << 12, 1 << 14, 1 << 16, 1 << 18, 1 << 20};
+        // Quick: 1k..256k here; plot.py takes the 1M point from the soup1M scene's builds.
+        std::vector<std::size_t> sizes = {1 << 10, 1 << 12, 1 << 14, 1 << 16, 1 << 18};
+        if (opts.full || std::find(chosen.begin(), chosen.end(), "soup1M") == chosen.end()) sizes.push_back(1 << 20);
         if (opts.full) sizes.push_back(1 << 22);
         register_scaling_all(sizes, 1);
         if (opts.full) register_scaling_all(sizes, opts.threads);

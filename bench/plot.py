@@ -95,6 +95,15 @@ def collect(runs):
             for counter in ERRORS:
                 r[counter] = b.get(counter, "")
             r["error_rays"] = b.get("rays", "")
+    # The quick run's 1M scaling point is the soup1M scene (same generator and seed).
+    have = {(s["policy"], s["threads"], s["n"]) for s in scaling}
+    for (scene, impl), r in rows.items():
+        p = r["policy"]
+        if scene == "soup1M" and impl == f"{p}-L4-float-wt" and "build_ms_1t" in r and "triangles" in r:
+            n = int(r["triangles"])
+            if (p, 1, n) not in have and any(s["policy"] == p and s["threads"] == 1 for s in scaling):
+                scaling.append({"impl": impl, "policy": p, "threads": 1, "n": n, "build_ms": r["build_ms_1t"],
+                                "bytes": r.get("bytes", "")})
     # SAH excess over the sweep SAH tree of the same scene, leaf size and scalar; the
     # triangle count of rows without a build (Möller–Trumbore shares the watertight tree).
     for (scene, impl), r in rows.items():

@@ -51,6 +51,9 @@ inline Triangles instanced16(const Triangles& mesh) {
     return result;
 }
 
+/// Seed of the soup scene and of the scaling runs (the same triangles at the same n).
+constexpr std::uint32_t soup_seed = 1;
+
 /// `n` random triangles in [-1, 1]^3 whose size (2 / cbrt(n) per axis) keeps the overlap
 /// per triangle the same at every n, so build-time scaling compares like with like.
 inline Triangles soup(std::size_t n, std::uint32_t seed) {
