@@ -167,8 +167,7 @@ TEST_CASE("dispatch: every run-time choice reaches its own compile-time instance
                     using T = typename Tree::Scalar;
                     CHECK(Tree::max_leaf_triangles == leaf_size);
                     CHECK(std::is_same_v<T, double> == (std::string(scalar) == "double"));
-                    // The policy is the named one: build the instance and compare with a
-                    // tree built with that policy spelled out.
+                    // The instance builds and keeps its leaf bound, and its policy is the named one.
                     const auto triangles = bvh_support::random_soup<T>(60, 7);
                     const Tree tree(triangles);
                     examples::with_split_policy(choice, [&](auto policy) {
