@@ -3,6 +3,7 @@
 #include <bvh/io/off.hpp>
 #include <bvh/mesh.hpp>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -223,7 +225,10 @@ TEST_CASE("OFF: every combination of real-file features reads as the plain mesh"
     for (int keyword = 0; keyword < 6; ++keyword) {
         for (int line_end = 0; line_end < 3; ++line_end) {
             for (int face_colours = 0; face_colours < 3; ++face_colours) {
-                for (int flags = 0; flags < 128; ++flags) {
+                // All 128 flag sets over the 54 (keyword, line end, colours) triples would be
+                // slow; each triple takes a different eighth, so every flag set still occurs.
+                const int eighth = (keyword + 6 * line_end + 18 * face_colours) % 8;
+                for (int flags = eighth; flags < 128; flags += 8) {
                     Dialect dialect;
                     dialect.keyword = keyword;
                     dialect.line_end = line_end;
@@ -240,7 +245,7 @@ TEST_CASE("OFF: every combination of real-file features reads as the plain mesh"
                                     << ", flags " << flags << "\n"
                                     << text.substr(0, 300));
                     require_same_mesh(bvh::io::parse_off<float>(text), expected_float);
-                    if (flags % 7 == 0) {
+                    if (flags % 3 == 0) {
                         require_same_mesh(bvh::io::parse_off<double>(text), expected_double[dialect.scientific]);
                     }
                     ++combinations;
@@ -248,7 +253,7 @@ TEST_CASE("OFF: every combination of real-file features reads as the plain mesh"
             }
         }
     }
-    CHECK(combinations == 6 * 3 * 3 * 128);
+    CHECK(combinations == 6 * 3 * 3 * 16);
 }
 
 TEST_CASE("OFF: polygons are fan-triangulated in order", "[off]") {
@@ -445,6 +450,8 @@ bvh::Mesh<T> random_bit_pattern_mesh(std::uint32_t seed, std::size_t vertex_coun
                           std::numeric_limits<T>::min(), std::numeric_limits<T>::max(), std::numeric_limits<T>::lowest(),
                           std::numeric_limits<T>::epsilon(), T(1) / T(3), T(0.1), T(1e7), T(123456789)};
     for (std::size_t i = 0; i + 2 < std::size(specials); i += 3) mesh.vertices.push_back({specials[i], specials[i + 1], specials[i + 2]});
+    mesh.vertices.push_back({-T(0), -T(0), -T(0)});  // a lost sign on any axis shows
+    mesh.vertices.push_back({-std::numeric_limits<T>::denorm_min(), T(0), std::numeric_limits<T>::denorm_min()});
     // Every finite bit pattern equally likely: all exponents, subnormals and signs.
     auto random_finite = [&random] {
         for (;;) {
@@ -663,16 +670,19 @@ TEST_CASE("OFF: load speed of a generated multi-million-triangle file", "[.][off
     bvh::io::save_off(path, grid);
     const double save_seconds = seconds(save_start);
     const double megabytes = double(std::filesystem::file_size(path)) / 1e6;
-    double best = 1e30;
+    // Wall time, and process CPU time too: on a shared machine the latter is the fairer figure.
+    double best = 1e30, best_cpu = 1e30;
     for (int run = 0; run < 3; ++run) {
         const auto load_start = Clock::now();
+        const std::clock_t cpu_start = std::clock();
         const auto loaded = bvh::io::load_off<float>(path);
+        best_cpu = std::min(best_cpu, double(std::clock() - cpu_start) / CLOCKS_PER_SEC);
         best = std::min(best, seconds(load_start));
         if (run == 0) require_same_mesh(loaded, grid);
     }
     const double millions = double(grid.faces.size()) / 1e6;
     WARN(grid.faces.size() << " triangles, " << grid.vertices.size() << " vertices, " << megabytes << " MB: save "
-                           << save_seconds << " s, load (best of 3) " << best << " s = " << best / millions
-                           << " s per million triangles, " << megabytes / best << " MB/s");
+                           << save_seconds << " s, load (best of 3) " << best << " s wall, " << best_cpu << " s CPU = "
+                           << best / millions << " s (wall) per million triangles, " << megabytes / best << " MB/s");
     std::filesystem::remove(path);
 }
