@@ -20,6 +20,9 @@ else()
 endif()
 target_compile_definitions(bvh_tests PRIVATE BVH_CATCH_VERSION=${BVH_CATCH_VERSION})
 target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Catch2 v2's main pulls in <regex>, where g++ 12 at -O1 warns maybe-uninitialized inside
+# libstdc++ (not our code); keep -Werror for everything else.
+set_source_files_properties(catch_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
 catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST)
 
 # Each public header compiles on its own: one translation unit per header.
