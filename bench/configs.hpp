@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdio>
 #include <optional>
 #include <string>
 #include <type_traits>
@@ -70,7 +71,8 @@ std::size_t trace_rays(const Tree& tree, const std::vector<bvh::Ray<Scalar>>& ra
 /// Error counters shared by our trees and Embree: `closest(i)` answers error ray i,
 /// `occluded(i)` shadow error ray i.
 template <class Closest, class Occluded>
-void count_errors(benchmark::State& state, Scene& s, Closest&& closest, Occluded&& occluded) {
+void count_errors(benchmark::State& state, const std::string& label, Scene& s, Closest&& closest,
+                  Occluded&& occluded) {
     using bvh_support::Verdict;
     std::vector<std::optional<bvh::Hit<double>>> hits(s.error_rays.size());
     std::vector<char> occluded_answers(s.error_shadow_rays.size());
@@ -85,7 +87,20 @@ void count_errors(benchmark::State& state, Scene& s, Closest&& closest, Occluded
         const auto& ref = s.reference_hits[i];
         std::optional<bvh::Hit<float>> narrow;
         if (hits[i]) narrow = bvh::Hit<float>{hits[i]->primitive, float(hits[i]->t), float(hits[i]->u), float(hits[i]->v)};
-        ++verdicts[int(s.reference->judge(s.error_rays[i], ref, narrow, s.tolerance))];
+        const Verdict verdict = s.reference->judge(s.error_rays[i], ref, narrow, s.tolerance);
+        ++verdicts[int(verdict)];
+        // Name the first few unexcused disagreements, so that a counted error can be reproduced.
+        if (verdict != Verdict::agree && verdict != Verdict::excused && verdicts[int(verdict)] <= 3) {
+            const bvh::Ray<float>& r = s.error_rays[i];
+            std::fprintf(stderr,
+                         "[bvh_bench] %s: %s on error ray %zu (origin %.9g %.9g %.9g, direction %.9g %.9g %.9g): "
+                         "reference %s primitive %u t %.17Lg, ours %s primitive %u t %.17g\n",
+                         label.c_str(), bvh_support::to_string(verdict), i, double(r.origin.x),
+                         double(r.origin.y), double(r.origin.z), double(r.direction.x), double(r.direction.y),
+                         double(r.direction.z), ref.hit ? "hit" : "miss", unsigned(ref.primitive), ref.t,
+                         hits[i] ? "hit" : "miss", hits[i] ? unsigned(hits[i]->primitive) : 0u,
+                         hits[i] ? hits[i]->t : 0.0);
+        }
         if (ref.hit && hits[i] && hits[i]->primitive == ref.primitive && ref.t > 0) {
             const double relative = double(std::fabs((bvh_support::Wide(hits[i]->t) - ref.t) / ref.t));
             max_relative = std::max(max_relative, relative);
@@ -170,11 +185,11 @@ void register_config(const std::string& scene_name, const std::string& impl, con
         registered(prefix_build + std::to_string(all), all, build(all))->Unit(benchmark::kMillisecond);
     if (plan.errors)
         registered("error/" + key, 1,
-                   [scene_name, tree_of](benchmark::State& state) {
+                   [scene_name, key, tree_of](benchmark::State& state) {
                        Scene& s = scene_with_reference(scene_name);
                        const Tree& tree = tree_of(s);
                        count_errors(
-                           state, s,
+                           state, key, s,
                            [&](std::size_t i) -> std::optional<bvh::Hit<double>> {
                                const bvh::Ray<float>& r = s.error_rays[i];
                                const auto hit = tree.closest_hit(

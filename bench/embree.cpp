@@ -81,7 +81,7 @@ void register_embree(const std::string& scene_name, const std::string& quality_n
                        Scene& s = scene_with_reference(scene_name);
                        const EmbreeScene& embree = cached_embree(key, s, quality);
                        count_errors(
-                           state, s,
+                           state, key, s,
                            [&](std::size_t i) -> std::optional<bvh::Hit<double>> {
                                const auto hit = embree.closest_hit(s.error_rays[i]);
                                if (!hit) return std::nullopt;

@@ -148,7 +148,7 @@ def columns():
 
 def fmt(v):
     if isinstance(v, float):
-        return f"{v:.6g}"
+        return str(int(v)) if v.is_integer() and abs(v) < 1e15 else f"{v:.6g}"
     return v
 
 
