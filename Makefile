@@ -1,10 +1,12 @@
 # One-command entry points. Each target first installs the Debian packages it needs.
 #   make run    build and render the bundled default scene, print stats and timings
 #   make test   build and run the unit suite (Release)
-#   make bench  run the quick benchmark and write bench/results/
+#   make bench  run the quick benchmark and write bench/results/ (BENCH=full: the whole matrix, ~1 h)
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
+BENCH ?= quick
+BENCH_ARGS ?=
 PACKAGES = cmake g++ make libglm-dev catch2 libbenchmark-dev
 BENCH_PACKAGES = libembree-dev python3-matplotlib
 
@@ -29,7 +31,7 @@ run: deps configure
 
 bench: bench-deps configure
 	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench
-	./bench/run.sh $(BUILD)
+	./bench/run.sh $(BUILD) $(if $(filter full,$(BENCH)),--full) $(BENCH_ARGS)
 
 clean:
 	rm -rf $(BUILD)

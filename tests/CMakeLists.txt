@@ -23,7 +23,8 @@ target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Catch2 v2's main pulls in <regex>, where g++ 12 at -O1 warns maybe-uninitialized inside
 # libstdc++ (not our code); keep -Werror for everything else.
 set_source_files_properties(catch_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
-catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST)
+# A broken builder can loop instead of crashing: fail such a case after 5 minutes.
+catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 
 # Each public header compiles on its own: one translation unit per header.
 file(GLOB_RECURSE BVH_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
