@@ -248,38 +248,38 @@ std::vector<bvh::Ray<T>> rays_from_shell(const bvh::Aabb<T>& scene, std::size_t 
     return rays;
 }
 
-/// Rays with origins uniform in the scene box grown by a quarter of its size and uniformly
-/// random unit directions: many miss, many graze.
+namespace detail {
+/// Rays with origins uniform in the scene box grown by `grow` of its size and uniformly
+/// random unit directions.
 template <class T>
-std::vector<bvh::Ray<T>> random_rays(const bvh::Aabb<T>& scene, std::size_t count, std::uint32_t seed) {
+std::vector<bvh::Ray<T>> rays_in_grown_box(const bvh::Aabb<T>& scene, std::size_t count, std::uint32_t seed,
+                                           double grow) {
     Random random(seed);
-    const auto [lo, hi] = detail::grown_box(scene, 0.25);
+    const auto [lo, hi] = grown_box(scene, grow);
     std::vector<bvh::Ray<T>> rays;
     rays.reserve(count);
     for (std::size_t i = 0; i < count; ++i) {
         bvh::Ray<T> ray;
-        ray.origin = detail::to_vec<T>(random.point(lo, hi));
-        ray.direction = detail::to_vec<T>(random.direction());
+        ray.origin = to_vec<T>(random.point(lo, hi));
+        ray.direction = to_vec<T>(random.direction());
         rays.push_back(ray);
     }
     return rays;
+}
+}  // namespace detail
+
+/// Rays with origins uniform in the scene box grown by a quarter of its size and uniformly
+/// random unit directions: many miss, many graze.
+template <class T>
+std::vector<bvh::Ray<T>> random_rays(const bvh::Aabb<T>& scene, std::size_t count, std::uint32_t seed) {
+    return detail::rays_in_grown_box(scene, count, seed, 0.25);
 }
 
 /// Rays starting inside the scene box (grown by 2 %, so flat scenes get some thickness)
 /// with uniformly random unit directions: incoherent secondary rays.
 template <class T>
 std::vector<bvh::Ray<T>> rays_from_inside(const bvh::Aabb<T>& scene, std::size_t count, std::uint32_t seed) {
-    Random random(seed);
-    const auto [lo, hi] = detail::grown_box(scene, 0.02);
-    std::vector<bvh::Ray<T>> rays;
-    rays.reserve(count);
-    for (std::size_t i = 0; i < count; ++i) {
-        bvh::Ray<T> ray;
-        ray.origin = detail::to_vec<T>(random.point(lo, hi));
-        ray.direction = detail::to_vec<T>(random.direction());
-        rays.push_back(ray);
-    }
-    return rays;
+    return detail::rays_in_grown_box(scene, count, seed, 0.02);
 }
 
 /// Query boxes: centres uniform in the scene box grown by 10 %, half sizes per axis from
