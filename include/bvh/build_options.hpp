@@ -11,8 +11,8 @@ struct BuildOptions {
     /// Worker threads; 0 = all hardware threads. The tree is the same for every value.
     std::size_t threads = 0;
     /// SAH cost of visiting an inner node (testing its two child boxes), relative to
-    /// intersection_cost. Measured on the bunny and armadillo: trace speed is flat for 1.5..3,
-    /// and 2 builds faster with 35% fewer nodes than 1 (benchmarks in README).
+    /// intersection_cost. Measured on the bunny and armadillo (1 thread): trace speed is flat
+    /// for 1.5..3 (within 3 %), and 2 gives 35 % fewer nodes and faster builds than 1.
     double traversal_cost = 2.0;
     /// SAH cost of testing one primitive.
     double intersection_cost = 1.0;
