@@ -34,10 +34,11 @@ struct WatertightRay {
     }
 
     /// Hit of triangle (p0, p1, p2) with t in [tmin, tmax], or nothing. Zero-area
-    /// triangles never hit. The edge functions are evaluated in double: a product of two
-    /// floats is exact there, so the edge shared by two triangles gets the same value (up to
-    /// sign) in both and the test is watertight without the float-then-double fallback of the
-    /// paper, and coordinates from 1e-19 to 1e19 neither overflow nor underflow.
+    /// triangles never hit. Watertightness comes from a shared edge getting exactly opposite
+    /// edge functions in its two triangles. Evaluating them in double makes them exact for
+    /// float input (a product of two floats is exact there), so there are no false zeros and
+    /// the paper's float-then-double fallback is not needed, and no float coordinate overflows
+    /// or underflows.
     /// True when cross(p1 - p0, p2 - p0) is zero. Exact for float vertices (differences and
     /// products of floats are exact in double unless exponents differ by more than 29); for
     /// double vertices exact when the coordinates need at most 26 significant bits.
