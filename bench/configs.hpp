@@ -54,6 +54,25 @@ inline benchmark::internal::Benchmark* registered(const std::string& name, unsig
     return threads > 1 ? b->UseRealTime() : b;
 }
 
+/// Builds a `Tree` over `primitives` once per benchmark iteration on `threads` threads and
+/// returns the last one. Only the construction is timed: copying the input (the constructor
+/// takes it by value) and releasing the previous tree happen with the timer paused.
+template <class Tree, class Primitive>
+std::optional<Tree> timed_builds(benchmark::State& state, const std::vector<Primitive>& primitives,
+                                 unsigned threads) {
+    bvh::BuildOptions build_options;
+    build_options.threads = threads;
+    std::optional<Tree> tree;
+    for (auto _ : state) {
+        state.PauseTiming();
+        tree.reset();
+        std::vector<Primitive> copy = primitives;
+        state.ResumeTiming();
+        tree.emplace(std::move(copy), build_options);
+    }
+    return tree;
+}
+
 /// Counts rays that hit: keeps the queries from being optimised away.
 template <class Tree, class Scalar>
 std::size_t trace_rays(const Tree& tree, const std::vector<bvh::Ray<Scalar>>& rays, bool any, unsigned threads) {
@@ -147,17 +166,7 @@ void register_config(const std::string& scene_name, const std::string& impl, con
         return [scene_name, threads](benchmark::State& state) {
             Scene& s = scene(scene_name);
             const std::vector<Primitive> primitives = primitives_of<Primitive>(s);
-            bvh::BuildOptions build_options;
-            build_options.threads = threads;
-            std::optional<Tree> tree;
-            for (auto _ : state) {
-                state.PauseTiming();
-                tree.reset();
-                std::vector<Primitive> copy = primitives;
-                state.ResumeTiming();
-                tree.emplace(std::move(copy), build_options);
-            }
-            const bvh::Stats stats = tree->stats();
+            const bvh::Stats stats = timed_builds<Tree>(state, primitives, threads)->stats();
             auto& c = state.counters;
             c["triangles"] = double(primitives.size());
             c["sah"] = stats.sah_cost;
@@ -221,18 +230,7 @@ void register_scaling(const std::string& policy_name, const std::vector<std::siz
         registered("scaling/" + policy_name + "-L4-float-wt/n:" + std::to_string(n) + "/threads:" +
                        std::to_string(threads),
                    threads, [n, threads](benchmark::State& state) {
-                       const Triangles& soup = scaling_soup(n);
-                       bvh::BuildOptions build_options;
-                       build_options.threads = threads;
-                       std::optional<Tree> tree;
-                       for (auto _ : state) {
-                           state.PauseTiming();
-                           tree.reset();
-                           Triangles copy = soup;
-                           state.ResumeTiming();
-                           tree.emplace(std::move(copy), build_options);
-                       }
-                       const bvh::Stats stats = tree->stats();
+                       const bvh::Stats stats = timed_builds<Tree>(state, scaling_soup(n), threads)->stats();
                        state.counters["triangles"] = double(n);
                        state.counters["bytes"] = double(stats.memory_bytes);
                        state.counters["sah"] = stats.sah_cost;
