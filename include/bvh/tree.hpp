@@ -18,6 +18,8 @@
 #include "bvh/builder.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/node.hpp"
+#include "bvh/node_pair.hpp"
+#include "bvh/pair_ray.hpp"
 #include "bvh/parallel.hpp"
 #include "bvh/primitive.hpp"
 #include "bvh/ray.hpp"
@@ -74,6 +76,7 @@ public:
         });
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
         nodes_.shrink_to_fit();
+        make_pairs();
         original_index_.resize(refs.size());
         if constexpr (std::is_default_constructible_v<Primitive>) {
             // Gathering primitives into leaf order is a random read of the whole input.
@@ -109,36 +112,47 @@ public:
     ///   bool enter(const Aabb<Scalar>& box, Scalar& key)  // visit box? key orders siblings (smaller first)
     ///   Scalar cutoff() const                             // skip a pushed node whose key is larger
     ///   bool leaf(const Primitive&, std::uint32_t id)     // id = input index; true stops the walk
-    /// Uses a fixed stack of stack_size entries and no recursion or allocation.
+    /// and may add, to test both children of an inner node at once,
+    ///   unsigned enter_pair(const NodePair<Scalar>&, Scalar keys[2]) const  // bit c: enter child c
+    /// Uses a fixed stack of stack_size entries and no recursion or allocation. The walk reads
+    /// the NodePair layout (node_pair.hpp), built from nodes() once per tree.
     template <class NodeVisitor>
     void traverse_nodes(NodeVisitor& visitor) const {
         if (nodes_.empty()) return;
         Scalar key{};
         if (!visitor.enter(nodes_[0].bounds, key)) return;
         struct Pending {
-            std::uint32_t node;
+            ChildRef child;
             Scalar key;
         };
         Pending stack[stack_size];
         std::size_t top = 0;
-        std::uint32_t current = 0;
+        ChildRef current = root_;
         for (;;) {
-            const Node& node = nodes_[current];
-            if (node.is_leaf()) {
-                for (std::uint32_t i = node.index, last = node.index + node.count; i < last; ++i)
+            if (current.is_leaf()) {
+                for (std::uint32_t i = current.index, last = current.index + current.count; i < last; ++i)
                     if (visitor.leaf(primitives_[i], original_index_[i])) return;
             } else {
-                Scalar left_key{}, right_key{};
-                const bool left = visitor.enter(nodes_[node.index].bounds, left_key);
-                const bool right = visitor.enter(nodes_[node.index + 1].bounds, right_key);
-                if (left || right) {
-                    // Branch-free ordering: which child is near and whether the far one is
-                    // pushed are data, not jumps; the outcome of box tests is unpredictable
-                    // and mispredictions dominated the profile.
-                    const bool right_first = right && (!left || right_key < left_key);
-                    stack[top] = {node.index + !right_first, right_first ? left_key : right_key};
-                    top += left && right;
-                    current = node.index + right_first;
+                const NodePair<Scalar>& pair = pairs_[current.index];
+                Scalar keys[2];
+                const unsigned hits = enter_pair(visitor, pair, keys);
+                if (hits != 0) {
+                    // Deliberate branches, ties going left: where they predict well (coherent
+                    // rays) the CPU fetches the next pair before the box test is done. A
+                    // branch-free select of the child measured 18 % slower on primary rays.
+                    if (hits == 3u) {
+                        if (keys[1] < keys[0]) {
+                            stack[top++] = {pair.child[0], keys[0]};
+                            current = pair.child[1];
+                        } else {
+                            stack[top++] = {pair.child[1], keys[1]};
+                            current = pair.child[0];
+                        }
+                    } else if (hits == 1u) {
+                        current = pair.child[0];
+                    } else {
+                        current = pair.child[1];
+                    }
                     continue;
                 }
             }
@@ -146,7 +160,7 @@ public:
                 if (top == 0) return;
                 --top;
             } while (stack[top].key > visitor.cutoff());
-            current = stack[top].node;
+            current = stack[top].child;
         }
     }
 
@@ -160,17 +174,22 @@ public:
         struct RayWalk {
             Ray<Scalar> ray;
             BoxRay<Scalar> box_ray;
+            PairRay<Scalar> pair_ray;
             Visitor& user;
             bool enter(const Aabb<Scalar>& box, Scalar& entry) const { return box_ray.intersect(box, entry); }
+            unsigned enter_pair(const NodePair<Scalar>& pair, Scalar entry[2]) const {
+                return pair_ray.intersect(pair, entry);
+            }
             // Padded like the box test: a node whose rounded entry exceeds tmax by less than the
             // pad may still hold a primitive at exactly t = tmax.
             Scalar cutoff() const { return BoxRay<Scalar>::padded_far(ray.tmax); }
             bool leaf(const Primitive& primitive, std::uint32_t id) {
                 const bool stop = user(primitive, id, ray);
                 box_ray.tmax = ray.tmax;
+                pair_ray.set_tmax(ray.tmax);
                 return stop;
             }
-        } walk{ray, BoxRay<Scalar>(ray), visitor};
+        } walk{ray, BoxRay<Scalar>(ray), PairRay<Scalar>(ray), visitor};
         traverse_nodes(walk);
     }
 
@@ -227,12 +246,45 @@ public:
     /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) and memory.
     Stats stats() const {
         Stats s = compute_stats(nodes_, options_);
-        s.memory_bytes = nodes_.capacity() * sizeof(Node) + primitives_.capacity() * sizeof(Primitive) +
-                         original_index_.capacity() * sizeof(std::uint32_t);
+        s.memory_bytes = nodes_.capacity() * sizeof(Node) + pairs_.capacity() * sizeof(NodePair<Scalar>) +
+                         primitives_.capacity() * sizeof(Primitive) + original_index_.capacity() * sizeof(std::uint32_t);
         return s;
     }
 
 private:
+    /// Visitors may test both children of a pair at once (RayWalk does, in SIMD lanes).
+    template <class V, class = void>
+    struct has_enter_pair : std::false_type {};
+    template <class V>
+    struct has_enter_pair<V, std::void_t<decltype(std::declval<const V&>().enter_pair(
+                                 std::declval<const NodePair<Scalar>&>(), std::declval<Scalar*>()))>>
+        : std::true_type {};
+
+    /// Bit c set when `visitor` enters child c of `pair`; its key in keys[c].
+    template <class NodeVisitor>
+    static BVH_ALWAYS_INLINE unsigned enter_pair(NodeVisitor& visitor, const NodePair<Scalar>& pair, Scalar keys[2]) {
+        if constexpr (has_enter_pair<NodeVisitor>::value) {
+            return visitor.enter_pair(pair, keys);
+        } else {
+            const bool left = visitor.enter(pair.box(0), keys[0]);
+            const bool right = visitor.enter(pair.box(1), keys[1]);
+            return unsigned(left) | unsigned(right) << 1;
+        }
+    }
+
+    /// The traversal layout (node_pair.hpp) from nodes_: the children of nodes_ pair k are
+    /// nodes_[2k + 1] and nodes_[2k + 2], so the pairs keep the nodes' depth-first order.
+    void make_pairs() {
+        if (nodes_.empty()) return;
+        const auto ref = [&](const Node& n) {
+            return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
+        };
+        root_ = ref(nodes_[0]);
+        pairs_.resize((nodes_.size() - 1) / 2);
+        for (std::size_t k = 0; k < pairs_.size(); ++k)
+            for (int c = 0; c < 2; ++c) pairs_[k].set(c, nodes_[2 * k + 1 + c].bounds, ref(nodes_[2 * k + 1 + c]));
+    }
+
     /// Runs `test(prepared, primitive, id, ray)` over the traversal, with the ray set up once
     /// (WatertightRay) when the primitive accepts it, else the plain ray.
     template <class Test>
@@ -255,6 +307,8 @@ private:
     }
 
     std::vector<Node> nodes_;
+    std::vector<NodePair<Scalar>> pairs_;  ///< what traversal reads; nodes_ is the public view
+    ChildRef root_;
     std::vector<Primitive> primitives_;
     std::vector<std::uint32_t> original_index_;
     BuildOptions options_;

@@ -7,6 +7,7 @@
 #include <optional>
 #include <utility>
 
+#include "bvh/config.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/ray.hpp"
 
@@ -49,7 +50,7 @@ struct WatertightRay {
         return e1y * e2z == e1z * e2y && e1z * e2x == e1x * e2z && e1x * e2y == e1y * e2x;
     }
 
-    std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
+    BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
         using W = double;  // wide type; for T = double it is T itself
         const Vec3<T> a = p0 - origin, b = p1 - origin, c = p2 - origin;
         const T ax = a[kx] - shear_x * a[kz], ay = a[ky] - shear_y * a[kz];

@@ -1,0 +1,117 @@
+#pragma once
+/// \file pair_ray.hpp
+/// The conservative slab test of ray_box.hpp applied to both children of a NodePair at once:
+/// the same roundings and the same padded exit (so the same answers), with float pairs done
+/// in SSE lanes [child 0 entry, child 1 entry, child 0 exit, child 1 exit].
+
+#include <cmath>
+#include <limits>
+
+#include "bvh/config.hpp"
+#include "bvh/node_pair.hpp"
+#include "bvh/ray.hpp"
+#include "bvh/ray_box.hpp"
+
+// Define BVH_NO_SIMD to use the portable scalar code everywhere.
+#if !defined(BVH_NO_SIMD) && (defined(__SSE2__) || defined(_M_X64))
+#include <emmintrin.h>
+#define BVH_PAIR_SSE 1
+#endif
+
+namespace bvh {
+
+/// A ray prepared for many NodePair tests. Per axis, `near_*` is the lane offset (0: min
+/// planes, 2: max planes) of the planes the ray meets first; the far planes are at 2 - near.
+template <class T>
+struct PairRay {
+    Vec3<T> origin, inverse_direction;
+    T tmin, tmax;
+    int near_x, near_y, near_z;
+
+    explicit PairRay(const Ray<T>& ray)
+        : origin(ray.origin), inverse_direction(T(1) / ray.direction), tmin(ray.tmin), tmax(ray.tmax) {
+        // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
+        near_x = std::signbit(inverse_direction.x) ? 2 : 0;
+        near_y = std::signbit(inverse_direction.y) ? 2 : 0;
+        near_z = std::signbit(inverse_direction.z) ? 2 : 0;
+    }
+
+    void set_tmax(T t) { tmax = t; }
+
+    /// Bit c set when the ray meets child c's box within [tmin, tmax] (exit padded as in
+    /// BoxRay::intersect); entry[c] is then its entry distance.
+    BVH_ALWAYS_INLINE unsigned intersect(const NodePair<T>& pair, T entry[2]) const {
+        unsigned hits = 0;
+        for (int c = 0; c < 2; ++c) {
+            const T enter_x = (pair.x[near_x + c] - origin.x) * inverse_direction.x;
+            const T enter_y = (pair.y[near_y + c] - origin.y) * inverse_direction.y;
+            const T enter_z = (pair.z[near_z + c] - origin.z) * inverse_direction.z;
+            const T exit_x = (pair.x[2 - near_x + c] - origin.x) * inverse_direction.x;
+            const T exit_y = (pair.y[2 - near_y + c] - origin.y) * inverse_direction.y;
+            const T exit_z = (pair.z[2 - near_z + c] - origin.z) * inverse_direction.z;
+            const T t_enter = robust_max(enter_z, robust_max(enter_y, robust_max(enter_x, tmin)));
+            const T t_exit = robust_min(exit_z, robust_min(exit_y, robust_min(exit_x, tmax)));
+            entry[c] = t_enter;
+            hits |= unsigned(t_enter <= BoxRay<T>::padded_far(t_exit)) << c;
+        }
+        return hits;
+    }
+};
+
+#ifdef BVH_PAIR_SSE
+/// Float pairs in SSE. Exit distances are carried negated, (plane - origin) * -inverse, so
+/// that one max per axis updates entries and exits alike; max_ps(t, running) returns
+/// `running` when t is NaN, exactly like robust_max.
+template <>
+struct PairRay<float> {
+    __m128 origin_x, origin_y, origin_z;
+    __m128 inverse_x, inverse_y, inverse_z;  ///< [1/d, 1/d, -1/d, -1/d]
+    __m128 bounds;                            ///< [tmin, tmin, -tmax, -tmax]
+    float tmin, tmax;
+    int near_x, near_y, near_z, far_x, far_y, far_z;
+
+    explicit PairRay(const Ray<float>& ray) : tmin(ray.tmin), tmax(ray.tmax) {
+        const Vec3<float> inverse = 1.0f / ray.direction;
+        origin_x = _mm_set1_ps(ray.origin.x), origin_y = _mm_set1_ps(ray.origin.y), origin_z = _mm_set1_ps(ray.origin.z);
+        inverse_x = _mm_setr_ps(inverse.x, inverse.x, -inverse.x, -inverse.x);
+        inverse_y = _mm_setr_ps(inverse.y, inverse.y, -inverse.y, -inverse.y);
+        inverse_z = _mm_setr_ps(inverse.z, inverse.z, -inverse.z, -inverse.z);
+        near_x = std::signbit(inverse.x) ? 2 : 0;
+        near_y = std::signbit(inverse.y) ? 2 : 0;
+        near_z = std::signbit(inverse.z) ? 2 : 0;
+        far_x = 2 - near_x, far_y = 2 - near_y, far_z = 2 - near_z;
+        set_tmax(tmax);
+    }
+
+    void set_tmax(float t) {
+        tmax = t;
+        bounds = _mm_setr_ps(tmin, tmin, -t, -t);
+    }
+
+    /// [near planes of both children, far planes of both children] along one axis.
+    static BVH_ALWAYS_INLINE __m128 planes(const float* axis, int near, int far) {
+        const __m128 low = _mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(axis + near)));
+        return _mm_loadh_pi(low, reinterpret_cast<const __m64*>(axis + far));
+    }
+
+    BVH_ALWAYS_INLINE unsigned intersect(const NodePair<float>& pair, float entry[2]) const {
+        const __m128 tx = _mm_mul_ps(_mm_sub_ps(planes(pair.x, near_x, far_x), origin_x), inverse_x);
+        const __m128 ty = _mm_mul_ps(_mm_sub_ps(planes(pair.y, near_y, far_y), origin_y), inverse_y);
+        const __m128 tz = _mm_mul_ps(_mm_sub_ps(planes(pair.z, near_z, far_z), origin_z), inverse_z);
+        // Lanes: [enter 0, enter 1, -exit 0, -exit 1].
+        const __m128 t = _mm_max_ps(tz, _mm_max_ps(ty, _mm_max_ps(tx, bounds)));
+        // -padded_far(exit) = min(-exit * pad, -exit * (2 - pad)).
+        constexpr float pad = 1 + 2 * gamma_bound<float>(3);
+        const __m128 negated = _mm_min_ps(_mm_mul_ps(t, _mm_set1_ps(pad)), _mm_mul_ps(t, _mm_set1_ps(2 - pad)));
+        const __m128 exits = _mm_xor_ps(negated, _mm_set1_ps(-0.0f));
+        const __m128 hit = _mm_cmple_ps(t, _mm_movehl_ps(exits, exits));
+        // Not stored through a pointer: an __m64 store may alias anything and made g++ reload
+        // the ray from memory on every node.
+        entry[0] = _mm_cvtss_f32(t);
+        entry[1] = _mm_cvtss_f32(_mm_shuffle_ps(t, t, 1));
+        return unsigned(_mm_movemask_ps(hit)) & 3u;
+    }
+};
+#endif
+
+}  // namespace bvh
