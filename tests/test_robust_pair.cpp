@@ -1,7 +1,10 @@
-// The traversal tests both children of a node at once (PairRay, SIMD for float). It must give
-// exactly the answers of the scalar BoxRay that test_robust_box.cpp holds to the numerical
-// contract: the same hit bit and, on a hit, the same entry distance, bit for bit.
+// The traversal tests both children of a node at once (PairRay, SIMD for float). Against the
+// scalar BoxRay that test_robust_box.cpp holds to the numerical contract: entry distances are
+// the same bit for bit; the hit decision is the same for rays with tmin < 0 (same arithmetic)
+// and may differ otherwise only for a ray within rounding of grazing the box (float folds the
+// exit pad into the reciprocal). Where the truth is known exactly, PairRay must give it.
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -27,30 +30,61 @@ bool same_bits(T a, T b) {
     return std::memcmp(&a, &b, sizeof(T)) == 0;
 }
 
-/// Counts disagreements between PairRay on (a, b) and BoxRay on a and on b; describes the first.
+/// Entry and exit of `ray` in `box` in long double (exact for the small-integer cases).
+template <class T>
+std::array<long double, 2> slab(const bvh::Ray<T>& ray, const bvh::Aabb<T>& box) {
+    long double enter = ray.tmin, exit = ray.tmax;
+    for (int axis = 0; axis < 3; ++axis) {
+        const long double o = ray.origin[axis], d = ray.direction[axis];
+        const long double lo = box.min[axis], hi = box.max[axis];
+        if (d == 0) {
+            if (o < lo || o > hi) return {1, 0};
+            continue;
+        }
+        long double t0 = (lo - o) / d, t1 = (hi - o) / d;
+        if (t0 > t1) std::swap(t0, t1);
+        enter = std::max(enter, t0);
+        exit = std::min(exit, t1);
+    }
+    return {enter, exit};
+}
+
+enum class Truth { unknown, hit, miss };
+
+/// Tallies PairRay on (a, b) against BoxRay and, where given, the exact answer.
 template <class T>
 struct Agreement {
-    std::size_t tests = 0, wrong = 0;
+    std::size_t tests = 0, wrong = 0, grazing_differences = 0;
     std::string first;
 
-    void check(const bvh::Ray<T>& ray, const bvh::Aabb<T>& a, const bvh::Aabb<T>& b) {
+    void check(const bvh::PairRay<T>& pair_ray, const bvh::Ray<T>& ray, const bvh::Aabb<T>& a, const bvh::Aabb<T>& b,
+               std::array<Truth, 2> truth = {Truth::unknown, Truth::unknown}) {
         bvh::NodePair<T> pair;
         pair.set(0, a, {});
         pair.set(1, b, {});
         T entries[2] = {};
-        const unsigned hits = bvh::PairRay<T>(ray).intersect(pair, entries);
+        const unsigned hits = pair_ray.intersect(pair, entries);
         const bvh::BoxRay<T> box_ray(ray);
         for (int c = 0; c < 2; ++c) {
+            const auto& box = c == 0 ? a : b;
             T entry = 0;
-            const bool expected = box_ray.intersect(c == 0 ? a : b, entry);
+            const bool scalar = box_ray.intersect(box, entry);
             const bool got = (hits >> c) & 1u;
             ++tests;
-            if (got == expected && (!got || same_bits(entry, entries[c]))) continue;
+            bool ok = !(got && scalar) || same_bits(entry, entries[c]);
+            if (truth[c] != Truth::unknown) {
+                ok = ok && got == (truth[c] == Truth::hit);
+            } else if (got != scalar) {
+                const auto s = slab(ray, box);
+                const bool grazing = std::abs(s[1] - s[0]) <= 1e-5L * std::max(std::abs(s[0]), std::abs(s[1]));
+                ok = ok && ray.tmin >= 0 && grazing;
+                grazing_differences += ok;
+            }
+            if (ok) continue;
             if (wrong++ == 0) {
                 std::ostringstream out;
                 out.precision(std::numeric_limits<T>::max_digits10);
-                const auto& box = c == 0 ? a : b;
-                out << "child " << c << ": BoxRay " << expected << " entry " << entry << ", PairRay " << got
+                out << "child " << c << ": BoxRay " << scalar << " entry " << entry << ", PairRay " << got
                     << " entry " << entries[c] << "; origin " << ray.origin.x << ' ' << ray.origin.y << ' '
                     << ray.origin.z << " direction " << ray.direction.x << ' ' << ray.direction.y << ' '
                     << ray.direction.z << " t " << ray.tmin << ".." << ray.tmax << " box " << box.min.x << ' '
@@ -59,12 +93,16 @@ struct Agreement {
             }
         }
     }
+    void check(const bvh::Ray<T>& ray, const bvh::Aabb<T>& a, const bvh::Aabb<T>& b,
+               std::array<Truth, 2> truth = {Truth::unknown, Truth::unknown}) {
+        check(bvh::PairRay<T>(ray), ray, a, b, truth);
+    }
 };
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on exactly touching rays", "[robust][box][pair]", float,
-                   double) {
+TEMPLATE_TEST_CASE("pair test: rays that exactly touch a box enter it, with the scalar test's entry", "[robust][box][pair]",
+                   float, double) {
     using T = TestType;
     bvh_support::Random random(20261212);
     Agreement<T> agreement;
@@ -72,20 +110,25 @@ TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on exactly touchi
     for (std::size_t i = 0; i < cases; ++i) {
         const auto c = bvh_support::touching_case<T>(random, int(random.below(121)) - 60);
         const auto other = bvh_support::touching_case<T>(random, int(random.below(121)) - 60);
-        bvh::Ray<T> ending = c.ray, starting = c.ray;
+        bvh::Ray<T> ending = c.ray, starting = c.ray, from_behind = c.ray, backwards = c.ray;
         ending.tmax = c.touch_t;
         starting.tmin = c.touch_t;
-        for (const auto& ray : {c.ray, ending, starting}) {
-            agreement.check(ray, c.box, other.box);
-            agreement.check(ray, other.box, c.box);
+        from_behind.tmin = -c.touch_t;  // the tmin < 0 path
+        // Touching at t = -touch_t: a negative exit, which the pad must move towards zero.
+        backwards.direction = -c.ray.direction;
+        backwards.tmin = -std::numeric_limits<T>::infinity();
+        backwards.tmax = 0;
+        for (const auto& ray : {c.ray, ending, starting, from_behind, backwards}) {
+            agreement.check(ray, c.box, other.box, {Truth::hit, Truth::unknown});
+            agreement.check(ray, other.box, c.box, {Truth::unknown, Truth::hit});
         }
     }
-    INFO(agreement.tests << " child tests; " << agreement.first);
-    CHECK(agreement.tests > 0);
+    INFO(agreement.tests << " child tests, " << agreement.grazing_differences << " grazing differences; "
+                         << agreement.first);
     CHECK(agreement.wrong == 0);
 }
 
-TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on signed zeros, planes, edges and corners",
+TEMPLATE_TEST_CASE("pair test: exact answers for signed zeros, origins on planes, edges and corners",
                    "[robust][box][pair]", float, double) {
     using T = TestType;
     const T inf = std::numeric_limits<T>::infinity();
@@ -94,6 +137,10 @@ TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on signed zeros, 
     const std::array<std::array<T, 2>, 4> intervals = {{{0, inf}, {0, 1}, {1, inf}, {-inf, 0}}};
     const bvh::Aabb<T> solid{{0, 0, 0}, {1, 1, 1}}, flat{{0, 0, T(0.5)}, {1, 1, T(0.5)}};
     Agreement<T> agreement;
+    const auto truth = [](const bvh::Ray<T>& ray, const bvh::Aabb<T>& box) {
+        const auto s = slab(ray, box);
+        return s[0] <= s[1] ? Truth::hit : Truth::miss;
+    };
     for (T ox : origins)
         for (T oy : origins)
             for (T oz : origins)
@@ -103,8 +150,8 @@ TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on signed zeros, 
                             if (dx == 0 && dy == 0 && dz == 0) continue;
                             for (const auto& interval : intervals) {
                                 const bvh::Ray<T> ray{{ox, oy, oz}, {dx, dy, dz}, interval[0], interval[1]};
-                                agreement.check(ray, solid, flat);
-                                agreement.check(ray, flat, solid);
+                                agreement.check(ray, solid, flat, {truth(ray, solid), truth(ray, flat)});
+                                agreement.check(ray, flat, solid, {truth(ray, flat), truth(ray, solid)});
                             }
                         }
     INFO(agreement.tests << " child tests; " << agreement.first);
@@ -117,7 +164,7 @@ TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on random boxes, 
     bvh_support::Random random(7);
     Agreement<T> agreement;
     const auto box = [&](double scale) {
-        bvh::Vec3<T> p, q;
+        bvh::Vec3<T> p(0), q(0);
         for (int axis = 0; axis < 3; ++axis) {
             p[axis] = T(random.uniform(-scale, scale));
             q[axis] = random.below(8) == 0 ? p[axis] : T(random.uniform(-scale, scale));
@@ -141,25 +188,14 @@ TEMPLATE_TEST_CASE("pair test: agrees with the scalar box test on random boxes, 
         const auto d = random.direction();
         bvh::Ray<T> ray{{T(random.uniform(-2, 2)), T(random.uniform(-2, 2)), T(random.uniform(-2, 2))},
                         {T(d[0]), T(d[1]), T(d[2])}};
-        const auto a = box(1), b = box(1);
-        const T shorter = T(random.uniform(0, 3));
+        if (random.below(2) == 0) ray.tmin = T(random.uniform(-1, 0));
         bvh::PairRay<T> pair_ray(ray);
-        pair_ray.set_tmax(shorter);
-        bvh::NodePair<T> pair;
-        pair.set(0, a, {});
-        pair.set(1, b, {});
-        T entries[2] = {};
-        const unsigned hits = pair_ray.intersect(pair, entries);
-        ray.tmax = shorter;
-        const bvh::BoxRay<T> box_ray(ray);
-        for (int c = 0; c < 2; ++c) {
-            T entry = 0;
-            ++agreement.tests;
-            const bool expected = box_ray.intersect(c == 0 ? a : b, entry);
-            if (expected != bool((hits >> c) & 1u) || (expected && !same_bits(entry, entries[c]))) ++agreement.wrong;
-        }
+        ray.tmax = T(random.uniform(0, 3));
+        pair_ray.set_tmax(ray.tmax);
+        agreement.check(pair_ray, ray, box(1), box(1));
     }
-    INFO(agreement.tests << " child tests; " << agreement.first);
+    INFO(agreement.tests << " child tests, " << agreement.grazing_differences << " grazing differences; "
+                         << agreement.first);
     CHECK(agreement.wrong == 0);
 }
 

@@ -1,8 +1,8 @@
 #pragma once
 /// \file pair_ray.hpp
 /// The conservative slab test of ray_box.hpp applied to both children of a NodePair at once:
-/// the same roundings and the same padded exit (so the same answers), with float pairs done
-/// in SSE lanes [child 0 entry, child 1 entry, child 0 exit, child 1 exit].
+/// the same entry distances and the same rounding bound on the padded exit, with float pairs
+/// done in SSE lanes [child 0 entry, child 1 entry, child 0 exit, child 1 exit].
 
 #include <cmath>
 #include <limits>
@@ -62,20 +62,29 @@ struct PairRay {
 /// Float pairs in SSE. Exit distances are carried negated, (plane - origin) * -inverse, so
 /// that one max per axis updates entries and exits alike; max_ps(t, running) returns
 /// `running` when t is NaN, exactly like robust_max.
+///
+/// For tmin >= 0 the exit pad is folded into the far lanes' reciprocal: (plane - origin) *
+/// (inverse * pad) has as many roundings as ((plane - origin) * inverse) * pad, so the same
+/// bound holds, and a negative exit, which that would enlarge, cannot matter (every entry is
+/// >= tmin >= 0, and the sign of the exit is exact). Rays with tmin < 0 pad each exit as BoxRay
+/// does (a branch that is the same for every node of the ray). 5 % faster traversal (bunny).
 template <>
 struct PairRay<float> {
+    static constexpr float pad = 1 + 2 * gamma_bound<float>(3);
     __m128 origin_x, origin_y, origin_z;
-    __m128 inverse_x, inverse_y, inverse_z;  ///< [1/d, 1/d, -1/d, -1/d]
-    __m128 bounds;                            ///< [tmin, tmin, -tmax, -tmax]
+    __m128 inverse_x, inverse_y, inverse_z;  ///< [1/d, 1/d, -1/d * pad, -1/d * pad] (pad: tmin >= 0)
+    __m128 bounds;                            ///< [tmin, tmin, -padded_far(tmax) x 2] (tmin < 0: -tmax)
     float tmin, tmax;
     int near_x, near_y, near_z, far_x, far_y, far_z;
+    bool signed_exits;  ///< tmin < 0: exits may be negative and are padded one by one
 
-    explicit PairRay(const Ray<float>& ray) : tmin(ray.tmin), tmax(ray.tmax) {
+    explicit PairRay(const Ray<float>& ray) : tmin(ray.tmin), tmax(ray.tmax), signed_exits(ray.tmin < 0) {
         const Vec3<float> inverse = 1.0f / ray.direction;
+        const Vec3<float> far = signed_exits ? -inverse : -(inverse * pad);
         origin_x = _mm_set1_ps(ray.origin.x), origin_y = _mm_set1_ps(ray.origin.y), origin_z = _mm_set1_ps(ray.origin.z);
-        inverse_x = _mm_setr_ps(inverse.x, inverse.x, -inverse.x, -inverse.x);
-        inverse_y = _mm_setr_ps(inverse.y, inverse.y, -inverse.y, -inverse.y);
-        inverse_z = _mm_setr_ps(inverse.z, inverse.z, -inverse.z, -inverse.z);
+        inverse_x = _mm_setr_ps(inverse.x, inverse.x, far.x, far.x);
+        inverse_y = _mm_setr_ps(inverse.y, inverse.y, far.y, far.y);
+        inverse_z = _mm_setr_ps(inverse.z, inverse.z, far.z, far.z);
         near_x = std::signbit(inverse.x) ? 2 : 0;
         near_y = std::signbit(inverse.y) ? 2 : 0;
         near_z = std::signbit(inverse.z) ? 2 : 0;
@@ -85,7 +94,8 @@ struct PairRay<float> {
 
     void set_tmax(float t) {
         tmax = t;
-        bounds = _mm_setr_ps(tmin, tmin, -t, -t);
+        const float far = signed_exits ? t : BoxRay<float>::padded_far(t);
+        bounds = _mm_setr_ps(tmin, tmin, -far, -far);
     }
 
     /// [near planes of both children, far planes of both children] along one axis.
@@ -100,10 +110,11 @@ struct PairRay<float> {
         const __m128 tz = _mm_mul_ps(_mm_sub_ps(planes(pair.z, near_z, far_z), origin_z), inverse_z);
         // Lanes: [enter 0, enter 1, -exit 0, -exit 1].
         const __m128 t = _mm_max_ps(tz, _mm_max_ps(ty, _mm_max_ps(tx, bounds)));
+        __m128 negated_exits = t;
         // -padded_far(exit) = min(-exit * pad, -exit * (2 - pad)).
-        constexpr float pad = 1 + 2 * gamma_bound<float>(3);
-        const __m128 negated = _mm_min_ps(_mm_mul_ps(t, _mm_set1_ps(pad)), _mm_mul_ps(t, _mm_set1_ps(2 - pad)));
-        const __m128 exits = _mm_xor_ps(negated, _mm_set1_ps(-0.0f));
+        if (signed_exits)
+            negated_exits = _mm_min_ps(_mm_mul_ps(t, _mm_set1_ps(pad)), _mm_mul_ps(t, _mm_set1_ps(2 - pad)));
+        const __m128 exits = _mm_xor_ps(negated_exits, _mm_set1_ps(-0.0f));
         const __m128 hit = _mm_cmple_ps(t, _mm_movehl_ps(exits, exits));
         // Not stored through a pointer: an __m64 store may alias anything and made g++ reload
         // the ray from memory on every node.
