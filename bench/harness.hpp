@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <functional>
 #include <map>
@@ -121,18 +122,25 @@ const Work& cached_work(const std::string& key, Compute&& compute) {
     return found->second;
 }
 
-/// Calls f(begin, end) on `threads` contiguous chunks of [0, n), each on its own thread
-/// (the calling thread takes the first), and returns the sum of the results.
+/// Calls f(begin, end) over [0, n) in blocks of 256 handed out in order from a shared
+/// counter to `threads` threads (the calling thread is one), and returns the sum of the
+/// results. Rays are not equally costly (the sky rows of an image are cheap): fixed halves
+/// left one thread idle and understated two-thread scaling (bunny primary: 1.15x).
 template <class F>
 std::size_t parallel_sum(std::size_t n, unsigned threads, F&& f) {
     if (threads <= 1 || n < 2 * std::size_t(threads)) return f(std::size_t(0), n);
+    constexpr std::size_t block = 256;
+    std::atomic<std::size_t> next{0};
     std::vector<std::size_t> results(threads, 0);
+    const auto work = [&](unsigned k) {
+        std::size_t sum = 0;
+        for (std::size_t begin; (begin = next.fetch_add(block)) < n;) sum += f(begin, std::min(n, begin + block));
+        results[k] = sum;
+    };
     std::vector<std::thread> workers;
     workers.reserve(threads - 1);
-    const auto chunk = [&](unsigned k) { return n * k / threads; };
-    for (unsigned k = 1; k < threads; ++k)
-        workers.emplace_back([&, k] { results[k] = f(chunk(k), chunk(k + 1)); });
-    results[0] = f(std::size_t(0), chunk(1));
+    for (unsigned k = 1; k < threads; ++k) workers.emplace_back(work, k);
+    work(0);
     for (auto& w : workers) w.join();
     std::size_t sum = 0;
     for (const std::size_t r : results) sum += r;
