@@ -304,6 +304,60 @@ def plot_scaling(path, scaling):
     return exponents
 
 
+# The performance issue's targets, each checked per scene from the same run.
+REAL_MESHES = ["bunny", "armadillo", "elephant", "fandisk"]
+MILLION_SCENES = ["instanced16", "soup1M"]
+
+
+def targets(rows, exponents, all_threads):
+    """Rows of (target, scene, measured, goal, met) for the summary."""
+    out = []
+
+    def check(target, scene, value, goal, at_least):
+        if value is None or value == "":
+            return
+        met = value >= goal if at_least else value <= goal
+        out.append([target, scene, f"{value:.3f}", (">= " if at_least else "<= ") + f"{goal:g}", "yes" if met else "no"])
+
+    for scene in scenes_of(rows):
+        r = rows.get((scene, "binned16-L4-float-wt"))
+        if not r:
+            continue
+        primary_goal = 0.85 if scene in REAL_MESHES else 0.70 if scene in MILLION_SCENES else None
+        if primary_goal:
+            check("primary closest, 1 thread, x Embree", scene, r.get("primary-closest_vs_embree_medium_1t"),
+                  primary_goal, True)
+        check("incoherent closest, 1 thread, x Embree", scene, r.get("incoherent-closest_vs_embree_medium_1t"), 0.5,
+              True)
+        check("shadow any-hit, 1 thread, x Embree", scene, r.get("shadow-any_vs_embree_medium_1t"), 0.5, True)
+        if all_threads >= 2:
+            for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+                one, many = r.get(f"{q}_mrays_1t"), r.get(f"{q}_mrays_all")
+                if one and many:
+                    check(f"{q}, {all_threads} threads / 1 thread", scene, many / one, 1.8, True)
+            one, many = r.get("build_ms_1t"), r.get("build_ms_all")
+            if one and many:
+                check(f"binned build, {all_threads} threads speed-up", scene, one / many, 1.8, True)
+        check("binned build time, 1 thread, x Embree", scene, r.get("build_ms_1t_vs_embree_medium"), 1.0, False)
+        if all_threads >= 2:
+            check(f"binned build time, {all_threads} threads, x Embree", scene, r.get("build_ms_all_vs_embree_medium"),
+                  1.0, False)
+        excess = r.get("sah_excess_pct")
+        check("binned SAH cost / sweep SAH cost", scene, None if excess is None else 1 + excess / 100, 1.02, False)
+        for policy, goal in [("sweep", 1.5), ("midpoint", 0.5)]:
+            other = rows.get((scene, f"{policy}-L4-float-wt"), {})
+            check(f"{policy} build time, 1 thread, x Embree", scene, other.get("build_ms_1t_vs_embree_medium"), goal,
+                  False)
+        e = rows.get((scene, "embree-medium"), {})
+        if r.get("bytes") and e.get("bytes"):
+            check("memory, x Embree", scene, r["bytes"] / e["bytes"], 1.0, False)
+    k = exponents.get(("binned16", 1))
+    if k is not None and not math.isnan(k):
+        # N log N alone fits 1.09 over 16k-1M; the rest is outgrowing the caches.
+        out.append(["build time exponent (binned, 1 thread, N >= 16k)", "soup", f"{k:.2f}", "N log N: 1.09", "shown"])
+    return out
+
+
 def md_table(header, lines):
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     out += ["| " + " | ".join(str(c) for c in line) + " |" for line in lines]
@@ -339,6 +393,10 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
             line += [num(r.get(f"{q}_mrays_1t")), num(r.get(f"{q}_vs_embree_medium_1t"), 2)]
         body.append(line)
     lines += [md_table(head, body), ""]
+    lines += ["## Targets of the performance issue (default tree: binned SAH 16, leaf 4, float)", "",
+              "Trace ratios: our Mrays/s over Embree MEDIUM's; build ratios: our time over Embree's; "
+              "the build-time exponent is shown beside that of N log N over the same sizes.", ""]
+    lines += [md_table(["target", "scene", "measured", "goal", "met"], targets(rows, exponents, all_threads)), ""]
     lines += [f"## All cores ({all_threads} threads), default tree vs Embree medium", ""]
     head = ["scene", "build ms", "Embree ms"] + [f"{q} Mrays/s" for q in QUERIES] + ["vs Embree (primary/incoherent/shadow)"]
     body = []
