@@ -21,6 +21,7 @@ struct WatertightRay {
     int kx = 0, ky = 1, kz = 2;
     T shear_x = 0, shear_y = 0, shear_z = 1;
     T tmin = 0, tmax = 0;
+    T origin_x = 0, origin_y = 0, origin_z = 0;  ///< origin[kx], origin[ky], origin[kz]
 
     explicit WatertightRay(const Ray<T>& ray) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
         const Vec3<T> a = glm::abs(ray.direction);
@@ -32,6 +33,7 @@ struct WatertightRay {
         shear_x = ray.direction[kx] / ray.direction[kz];
         shear_y = ray.direction[ky] / ray.direction[kz];
         shear_z = T(1) / ray.direction[kz];
+        origin_x = ray.origin[kx], origin_y = ray.origin[ky], origin_z = ray.origin[kz];
     }
 
     /// Hit of triangle (p0, p1, p2) with t in [tmin, tmax], or nothing. Zero-area
@@ -52,17 +54,19 @@ struct WatertightRay {
 
     BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
         using W = double;  // wide type; for T = double it is T itself
-        const Vec3<T> a = p0 - origin, b = p1 - origin, c = p2 - origin;
-        const T ax = a[kx] - shear_x * a[kz], ay = a[ky] - shear_y * a[kz];
-        const T bx = b[kx] - shear_x * b[kz], by = b[ky] - shear_y * b[kz];
-        const T cx = c[kx] - shear_x * c[kz], cy = c[ky] - shear_y * c[kz];
+        // Indexed loads straight from the vertices: a Vec3 temporary indexed by kx spilled to
+        // the stack. Same operations, same values.
+        const T akz = p0[kz] - origin_z, bkz = p1[kz] - origin_z, ckz = p2[kz] - origin_z;
+        const T ax = (p0[kx] - origin_x) - shear_x * akz, ay = (p0[ky] - origin_y) - shear_y * akz;
+        const T bx = (p1[kx] - origin_x) - shear_x * bkz, by = (p1[ky] - origin_y) - shear_y * bkz;
+        const T cx = (p2[kx] - origin_x) - shear_x * ckz, cy = (p2[ky] - origin_y) - shear_y * ckz;
         const W u = W(cx) * W(by) - W(cy) * W(bx);
         const W v = W(ax) * W(cy) - W(ay) * W(cx);
         const W w = W(bx) * W(ay) - W(by) * W(ax);
         if ((u < 0 || v < 0 || w < 0) && (u > 0 || v > 0 || w > 0)) return std::nullopt;
         const W det = u + v + w;
         if (det == 0 || std::isnan(det)) return std::nullopt;
-        const W az = W(shear_z) * W(a[kz]), bz = W(shear_z) * W(b[kz]), cz = W(shear_z) * W(c[kz]);
+        const W az = W(shear_z) * W(akz), bz = W(shear_z) * W(bkz), cz = W(shear_z) * W(ckz);
         const W t = (u * az + v * bz + w * cz) / det;
         if (!(t >= W(tmin) && t <= W(tmax))) return std::nullopt;
         const T t_out = T(t);
