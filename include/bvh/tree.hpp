@@ -76,7 +76,7 @@ public:
         });
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
         nodes_.shrink_to_fit();
-        make_pairs();
+        make_pairs(threads);
         original_index_.resize(refs.size());
         if constexpr (std::is_default_constructible_v<Primitive>) {
             // Gathering primitives into leaf order is a random read of the whole input.
@@ -180,16 +180,22 @@ public:
             unsigned enter_pair(const NodePair<Scalar>& pair, Scalar entry[2]) const {
                 return pair_ray.intersect(pair, entry);
             }
-            // Padded like the box test: a node whose rounded entry exceeds tmax by less than the
-            // pad may still hold a primitive at exactly t = tmax.
-            Scalar cutoff() const { return BoxRay<Scalar>::padded_far(ray.tmax); }
+            // Pending nodes beyond this are skipped. Padded like the box test: a node whose
+            // rounded entry exceeds tmax by less than the pad may still hold a primitive at
+            // exactly t = tmax. Updated in leaf(), the only place tmax changes.
+            Scalar cut;
+            Scalar cutoff() const { return cut; }
             bool leaf(const Primitive& primitive, std::uint32_t id) {
+                const Scalar before = ray.tmax;
                 const bool stop = user(primitive, id, ray);
-                box_ray.tmax = ray.tmax;
-                pair_ray.set_tmax(ray.tmax);
+                if (ray.tmax != before) {  // most tests miss: skip re-preparing the box tests
+                    box_ray.tmax = ray.tmax;
+                    pair_ray.set_tmax(ray.tmax);
+                    cut = BoxRay<Scalar>::padded_far(ray.tmax);
+                }
                 return stop;
             }
-        } walk{ray, BoxRay<Scalar>(ray), PairRay<Scalar>(ray), visitor};
+        } walk{ray, BoxRay<Scalar>(ray), PairRay<Scalar>(ray), visitor, BoxRay<Scalar>::padded_far(ray.tmax)};
         traverse_nodes(walk);
     }
 
@@ -274,15 +280,17 @@ private:
 
     /// The traversal layout (node_pair.hpp) from nodes_: the children of nodes_ pair k are
     /// nodes_[2k + 1] and nodes_[2k + 2], so the pairs keep the nodes' depth-first order.
-    void make_pairs() {
+    void make_pairs(std::size_t threads) {
         if (nodes_.empty()) return;
-        const auto ref = [&](const Node& n) {
+        const auto ref = [](const Node& n) {
             return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
         };
         root_ = ref(nodes_[0]);
         pairs_.resize((nodes_.size() - 1) / 2);
-        for (std::size_t k = 0; k < pairs_.size(); ++k)
-            for (int c = 0; c < 2; ++c) pairs_[k].set(c, nodes_[2 * k + 1 + c].bounds, ref(nodes_[2 * k + 1 + c]));
+        detail::for_each_chunk(pairs_.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t k = begin; k < end; ++k)
+                for (int c = 0; c < 2; ++c) pairs_[k].set(c, nodes_[2 * k + 1 + c].bounds, ref(nodes_[2 * k + 1 + c]));
+        });
     }
 
     /// Runs `test(prepared, primitive, id, ray)` over the traversal, with the ray set up once
