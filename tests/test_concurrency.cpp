@@ -1,0 +1,62 @@
+// A built tree is immutable: its const queries may run on many threads at once and must answer
+// exactly as they do on one (README "Threads"). Any shared scratch state in the walk would break
+// this (and show under the sanitizers).
+
+#include <cstdint>
+#include <optional>
+#include <thread>
+#include <vector>
+
+#include <bvh/bvh.hpp>
+
+#include "bvh_support/robust_scenes.hpp"
+#include "bvh_support/scenes.hpp"
+#include "catch.hpp"
+
+TEMPLATE_TEST_CASE("queries from four threads at once answer exactly as from one", "[queries][threads]", float,
+                   double) {
+    using T = TestType;
+    const auto triangles = bvh_support::random_soup<T>(20000, 11, 1.0, 0.03);
+    const bvh::Bvh<bvh::Triangle<T>> tree(triangles);
+    const auto rays = bvh_support::random_rays<T>(tree.bounds(), bvh_support::effort(20000), 5);
+    const auto boxes = bvh_support::random_boxes<T>(tree.bounds(), bvh_support::effort(500), 6);
+
+    struct Answers {
+        std::vector<std::optional<bvh::Hit<T>>> closest;
+        std::vector<char> any;
+        std::vector<std::size_t> overlaps;
+    };
+    const auto answer = [&](Answers& a) {
+        for (const auto& ray : rays) {
+            a.closest.push_back(tree.closest_hit(ray));
+            a.any.push_back(tree.any_hit(ray));
+        }
+        for (const auto& box : boxes) {
+            std::size_t count = 0;
+            tree.query(box, [&](const bvh::Triangle<T>&, std::uint32_t) { ++count; });
+            a.overlaps.push_back(count);
+        }
+    };
+    Answers serial;
+    answer(serial);
+
+    std::vector<Answers> parallel(4);
+    std::vector<std::thread> threads;
+    for (auto& a : parallel) threads.emplace_back(answer, std::ref(a));
+    for (auto& t : threads) t.join();
+
+    std::size_t differences = 0, hits = 0;
+    for (const auto& a : parallel) {
+        for (std::size_t i = 0; i < rays.size(); ++i) {
+            const auto &x = serial.closest[i], &y = a.closest[i];
+            hits += x.has_value();
+            differences += x.has_value() != y.has_value() ||
+                           (x && (x->primitive != y->primitive || x->t != y->t || x->u != y->u || x->v != y->v));
+            differences += serial.any[i] != a.any[i];
+        }
+        differences += serial.overlaps != a.overlaps;
+    }
+    INFO(rays.size() << " rays and " << boxes.size() << " boxes on 4 threads, " << hits << " hits");
+    CHECK(hits > 0);
+    CHECK(differences == 0);
+}
