@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <cstdint>
 #include <exception>
+#include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -40,7 +42,7 @@ public:
         Builder builder(refs, options, policy);
         nodes.reserve(expected_nodes(refs.size()));
         nodes.emplace_back();
-        builder.build_node(nodes, 0, 0, refs.size(), 0);
+        builder.build_node(nodes, 0, 0, refs.size(), 0, builder.root_bounds());
         return nodes;
     }
 
@@ -59,14 +61,34 @@ private:
         max_depth_ = std::clamp<std::size_t>(options.max_depth, levels_to_leaves(refs.size(), MaxLeafSize), 64);
     }
 
-    void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
-                    std::size_t depth) {
+    /// Box and centroid box of all refs; in parallel chunks (unions do not depend on the order).
+    ChildBounds<T> root_bounds() const {
+        LaneBox<T> lane_bounds, lane_centroids;
+        std::mutex merge;
+        for_each_chunk(refs_.size(), spare_threads_.load() + 1, std::size_t(1) << 16, [&](std::size_t begin, std::size_t end) {
+            const ChildBounds<T> chunk = bounds_of(begin, end);
+            const std::lock_guard<std::mutex> lock(merge);
+            lane_bounds.extend(LaneBox<T>(chunk.bounds));
+            lane_centroids.extend(LaneBox<T>(chunk.centroid_bounds));
+        });
+        return {lane_bounds.aabb(), lane_centroids.aabb()};
+    }
+
+    /// Box and centroid box of refs_[begin, end).
+    ChildBounds<T> bounds_of(std::size_t begin, std::size_t end) const {
         LaneBox<T> lane_bounds, lane_centroids;
         for (std::size_t i = begin; i < end; ++i) {
             lane_bounds.extend(LaneBox<T>(refs_[i].bounds));
             lane_centroids.extend(LaneBox<T>(refs_[i].centroid));
         }
-        const Aabb<T> bounds = lane_bounds.aabb(), centroid_bounds = lane_centroids.aabb();
+        return {lane_bounds.aabb(), lane_centroids.aabb()};
+    }
+
+    /// Builds the subtree of refs_[begin, end), whose boxes are `boxes`, into nodes[node].
+    void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
+                    std::size_t depth, const ChildBounds<T>& boxes) {
+        const Aabb<T>& bounds = boxes.bounds;
+        const Aabb<T>& centroid_bounds = boxes.centroid_bounds;
         nodes[node].bounds = bounds;
         const std::size_t count = end - begin;
         const auto make_leaf = [&] {
@@ -76,52 +98,65 @@ private:
         if (count == 1) return make_leaf();
 
         std::size_t left_count = 0;
+        std::optional<std::array<ChildBounds<T>, 2>> children;
         const bool at_depth_limit = depth + levels_to_leaves(count, MaxLeafSize) >= max_depth_;
         if (at_depth_limit) {
             if (count <= MaxLeafSize) return make_leaf();
         } else {
             SplitTask<T> task{refs_.data() + begin, refs_.data() + end, bounds, centroid_bounds,
                               depth,                MaxLeafSize,         options_};
-            const auto split = policy_(task);
-            if (split) left_count = split->left_count ? split->left_count : partition(begin, end, *split);
+            auto split = policy_(task);
+            if (split) {
+                if (split->left_count) {
+                    left_count = split->left_count;
+                    children = split->children;
+                } else {
+                    left_count = partition(begin, end, *split);
+                }
+            }
             if (left_count == 0 || left_count >= count) {
                 left_count = 0;
                 if (count <= MaxLeafSize) return make_leaf();  // no usable split, and a leaf is allowed
             }
         }
-        if (left_count == 0) left_count = median_split(begin, end, centroid_bounds);
+        if (left_count == 0) {
+            left_count = median_split(begin, end, centroid_bounds);
+            children.reset();
+        }
+        const std::size_t middle = begin + left_count;
+        if (!children) children = {{bounds_of(begin, middle), bounds_of(middle, end)}};
 
         const auto first_child = std::uint32_t(nodes.size());
         nodes[node].index = first_child;
         nodes[node].count = 0;
         nodes.emplace_back();
         nodes.emplace_back();
-        const std::size_t middle = begin + left_count;
         if (end - middle >= options_.parallel_threshold && acquire_thread()) {
-            build_in_parallel(nodes, first_child, begin, middle, end, depth + 1);
+            build_in_parallel(nodes, first_child, begin, middle, end, depth + 1, *children);
         } else {
-            build_node(nodes, first_child, begin, middle, depth + 1);
-            build_node(nodes, first_child + 1, middle, end, depth + 1);
+            const ChildBounds<T> right = (*children)[1];  // build_node may reuse `children`'s storage
+            build_node(nodes, first_child, begin, middle, depth + 1, (*children)[0]);
+            build_node(nodes, first_child + 1, middle, end, depth + 1, right);
         }
     }
 
     /// Builds the right subtree on another thread into nodes of its own, then appends them
     /// after the left subtree's: the same depth-first layout as the serial build.
     void build_in_parallel(std::vector<Node>& nodes, std::uint32_t left, std::size_t begin, std::size_t middle,
-                           std::size_t end, std::size_t depth) {
+                           std::size_t end, std::size_t depth, const std::array<ChildBounds<T>, 2>& children) {
         std::vector<Node> right_nodes(1);
         right_nodes.reserve(expected_nodes(end - middle));
         std::exception_ptr failure;
         std::thread worker([&] {
             try {
-                build_node(right_nodes, 0, middle, end, depth);
+                build_node(right_nodes, 0, middle, end, depth, children[1]);
             } catch (...) {
                 failure = std::current_exception();
             }
             spare_threads_.fetch_add(1);
         });
         try {
-            build_node(nodes, left, begin, middle, depth);
+            build_node(nodes, left, begin, middle, depth, children[0]);
         } catch (...) {
             worker.join();
             throw;

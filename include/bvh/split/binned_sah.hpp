@@ -80,14 +80,54 @@ struct BinnedSahSplit {
         }
         if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
         // Partition by bin index, not by a plane position, so that no centroid lands on the
-        // other side of the plane than it was counted on.
-        const PrimitiveRef<T>* middle = std::partition(task.begin, task.end, [&](const PrimitiveRef<T>& ref) {
-            return bin_of(ref, best_axis) <= best_bin;
-        });
+        // other side of the plane than it was counted on. The children's boxes are the unions
+        // of their bins; their centroid boxes are gathered by the partition.
+        ChildBounds<T> left, right;
+        LaneBox<T> left_box, right_box;
+        for (std::size_t i = 0; i < Bins; ++i) (i <= best_bin ? left_box : right_box).extend(bins[best_axis][i]);
+        left.bounds = left_box.aabb();
+        right.bounds = right_box.aabb();
+        const PrimitiveRef<T>* middle = partition(task.begin, task.end, left.centroid_bounds, right.centroid_bounds,
+                                                  [&](const PrimitiveRef<T>& ref) { return bin_of(ref, best_axis) <= best_bin; });
         const T position = origin[best_axis] + T(best_bin + 1) / scale[best_axis];
-        return Split<T>{best_axis, position, std::size_t(middle - task.begin)};
+        return Split<T>{best_axis, position, std::size_t(middle - task.begin), {{left, right}}};
     }
 
+private:
+    /// std::partition as libstdc++ implements it (the same order, so the same trees as
+    /// before), that also returns the centroid boxes of both sides: it reads every
+    /// primitive anyway, and the builder need not read them again.
+    template <class T, class GoesLeft>
+    static PrimitiveRef<T>* partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Aabb<T>& left_centroids,
+                                      Aabb<T>& right_centroids, GoesLeft goes_left) {
+        LaneBox<T> left, right;
+        for (;;) {
+            for (;; ++first) {
+                if (first == last) return finish(first, left, right, left_centroids, right_centroids);
+                if (!goes_left(*first)) break;
+                left.extend(LaneBox<T>(first->centroid));
+            }
+            for (--last;; --last) {
+                if (first == last) {  // *first goes right, and it is the last one
+                    right.extend(LaneBox<T>(first->centroid));
+                    return finish(first, left, right, left_centroids, right_centroids);
+                }
+                if (goes_left(*last)) break;
+                right.extend(LaneBox<T>(last->centroid));
+            }
+            std::iter_swap(first, last);
+            left.extend(LaneBox<T>(first->centroid));
+            right.extend(LaneBox<T>(last->centroid));
+            ++first;
+        }
+    }
+    template <class T>
+    static PrimitiveRef<T>* finish(PrimitiveRef<T>* middle, const LaneBox<T>& left, const LaneBox<T>& right,
+                                   Aabb<T>& left_centroids, Aabb<T>& right_centroids) {
+        left_centroids = left.aabb();
+        right_centroids = right.aabb();
+        return middle;
+    }
 };
 
 }  // namespace bvh

@@ -35,6 +35,13 @@ struct SahNode {
     }
     double leaf_cost(std::size_t count) const { return options.intersection_cost * double(count); }
 
+    /// True when a leaf is allowed and no split can be cheaper: a split costs at least
+    /// traversal_cost (child areas are >= 0). Saves the search on most nodes of 2 primitives.
+    bool leaf_is_certain(const SplitTask<T>& task) const {
+        return task.size() <= task.max_leaf_size && options.intersection_cost >= 0 &&
+               leaf_cost(task.size()) <= options.traversal_cost;
+    }
+
     /// True when a leaf is allowed and no more expensive than the best split.
     bool prefers_leaf(const SplitTask<T>& task, double best_split_cost) const {
         return task.size() <= task.max_leaf_size && leaf_cost(task.size()) <= best_split_cost;

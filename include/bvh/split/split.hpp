@@ -19,8 +19,10 @@
 ///       }
 ///   };
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 
 #include "bvh/aabb.hpp"
 #include "bvh/build_options.hpp"
@@ -50,6 +52,13 @@ struct SplitTask {
     std::size_t size() const { return std::size_t(end - begin); }
 };
 
+/// The box and the centroid box of one child of a split.
+template <class T>
+struct ChildBounds {
+    Aabb<T> bounds;
+    Aabb<T> centroid_bounds;
+};
+
 /// A split: primitives whose centroid[axis] < position go left, the others right. A policy
 /// that has already ordered the primitives (left ones first) sets left_count instead, and the
 /// builder then takes the first left_count primitives as the left child.
@@ -58,6 +67,10 @@ struct Split {
     int axis = 0;
     T position = 0;
     std::size_t left_count = 0;  ///< 0: partition by (axis, position)
+    /// Optional, with left_count: the exact boxes of the left and the right child, for a policy
+    /// that has them anyway (the binned SAH does). The builder then skips its own pass over
+    /// each child's primitives. Policies that leave it empty lose nothing.
+    std::optional<std::array<ChildBounds<T>, 2>> children = std::nullopt;
 };
 
 }  // namespace bvh

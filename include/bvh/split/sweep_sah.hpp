@@ -25,7 +25,8 @@ struct SweepSahSplit {
     std::optional<Split<T>> operator()(SplitTask<T>& task) const {
         const SahNode<T> sah(task);
         const std::size_t n = task.size();
-        if (n < 2 || !(sah.area > 0)) return std::nullopt;
+        if (n < 2 || !(sah.area > 0) || sah.leaf_is_certain(task)) return std::nullopt;
+        if (n <= small_size) return split_small(task, sah);
         // Centroids are sorted as (key, position) pairs by an LSD radix sort: O(n) per node,
         // so O(n log n) for the tree. Scratch is reused per thread.
         thread_local std::vector<Keyed<T>> order[3], scratch;
@@ -67,6 +68,84 @@ struct SweepSahSplit {
     }
 
 private:
+    /// Nodes up to this size are split with arrays on the stack: the binned SAH hands every
+    /// node of <= Bins primitives here, and the vectors and sorts of the general path were a
+    /// fifth of its build time (perf, 1M soup).
+    static constexpr std::size_t small_size = 32;
+
+    /// The same split as the general path (same order, same ties), for n <= small_size.
+    template <class T>
+    static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
+        return split_small<small_size>(task, sah);
+    }
+
+    /// Sorts by rank: the rank of item i is the number of items ordered before it by
+    /// (key, index). The inner loop has a fixed length (keys are padded with the largest
+    /// value, which no finite centroid takes), so g++ vectorises it: cheaper than any
+    /// comparison sort at these sizes.
+    template <std::size_t Capacity, class T>
+    static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
+        const std::size_t n = task.size();
+        PrimitiveRef<T> refs[Capacity];
+        std::copy(task.begin, task.end, refs);
+        std::uint32_t order[3][Capacity];
+        double right_weighted[Capacity];
+        double best_cost = std::numeric_limits<double>::infinity();
+        int best_axis = -1;
+        std::size_t best_count = 0;
+        for (int axis = 0; axis < 3; ++axis) {
+            if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
+            std::uint32_t* sorted = order[axis];
+            rank_sort<Capacity>(refs, n, axis, sorted);
+            LaneBox<T> right;
+            for (std::size_t i = n - 1; i > 0; --i) {
+                right.extend(LaneBox<T>(refs[sorted[i]].bounds));
+                right_weighted[i] = sah.half_area(right) * double(n - i);
+            }
+            LaneBox<T> left;
+            for (std::size_t i = 1; i < n; ++i) {
+                left.extend(LaneBox<T>(refs[sorted[i - 1]].bounds));
+                const double cost = sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
+                if (cost < best_cost) {
+                    best_cost = cost;
+                    best_axis = axis;
+                    best_count = i;
+                }
+            }
+        }
+        if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
+        const std::uint32_t* sorted = order[best_axis];
+        for (std::size_t i = 0; i < n; ++i) task.begin[i] = refs[sorted[i]];
+        return Split<T>{best_axis, task.begin[best_count].centroid[best_axis], best_count};
+    }
+
+    /// sorted[r] = index of the item of rank r by (centroid[axis], index), for n <= Capacity.
+    /// For float the key and the index fit one 64-bit word, so a rank is one count of smaller
+    /// words: a fixed-length loop (padded with the largest word) that g++ vectorises.
+    template <std::size_t Capacity, class T>
+    static void rank_sort(const PrimitiveRef<T>* refs, std::size_t n, int axis, std::uint32_t* sorted) {
+        if constexpr (sizeof(T) == 4) {
+            std::uint64_t words[Capacity];
+            for (std::size_t i = 0; i < Capacity; ++i)
+                words[i] = i < n ? std::uint64_t(sortable_bits(refs[i].centroid[axis])) << 32 | i : ~std::uint64_t(0);
+            for (std::size_t i = 0; i < n; ++i) {
+                const std::uint64_t word = words[i];
+                std::uint32_t rank = 0;
+                for (std::size_t j = 0; j < Capacity; ++j) rank += words[j] < word;
+                sorted[rank] = std::uint32_t(i);
+            }
+        } else {
+            Keyed<T> items[Capacity];
+            for (std::size_t i = 0; i < n; ++i) {  // insertion sort; equal keys keep index order
+                const Keyed<T> item{sortable_bits(refs[i].centroid[axis]), std::uint32_t(i)};
+                std::size_t j = i;
+                for (; j > 0 && item.key < items[j - 1].key; --j) items[j] = items[j - 1];
+                items[j] = item;
+            }
+            for (std::size_t i = 0; i < n; ++i) sorted[i] = items[i].position;
+        }
+    }
+
     template <class T>
     using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
 
