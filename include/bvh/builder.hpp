@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "bvh/build_options.hpp"
+#include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
 #include "bvh/split/lane_box.hpp"
@@ -40,10 +41,14 @@ public:
         std::vector<Node> nodes;
         if (refs.empty()) return nodes;
         Builder builder(refs, options, policy);
-        nodes.reserve(expected_nodes(refs.size()));
+        reserve_huge(nodes, expected_nodes(refs.size()));
         nodes.emplace_back();
         builder.build_node(nodes, 0, 0, refs.size(), 0, builder.root_bounds());
-        return nodes;
+        // An exact copy, also on huge pages (the caller's shrink_to_fit then has nothing to do).
+        std::vector<Node> exact;
+        reserve_huge(exact, nodes.size());
+        exact.insert(exact.end(), nodes.begin(), nodes.end());
+        return exact;
     }
 
 private:
@@ -144,8 +149,9 @@ private:
     /// after the left subtree's: the same depth-first layout as the serial build.
     void build_in_parallel(std::vector<Node>& nodes, std::uint32_t left, std::size_t begin, std::size_t middle,
                            std::size_t end, std::size_t depth, const std::array<ChildBounds<T>, 2>& children) {
-        std::vector<Node> right_nodes(1);
-        right_nodes.reserve(expected_nodes(end - middle));
+        std::vector<Node> right_nodes;
+        reserve_huge(right_nodes, expected_nodes(end - middle));
+        right_nodes.emplace_back();
         std::exception_ptr failure;
         std::thread worker([&] {
             try {

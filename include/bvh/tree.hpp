@@ -17,6 +17,7 @@
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
 #include "bvh/hit.hpp"
+#include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
 #include "bvh/primitive.hpp"
@@ -58,7 +59,9 @@ public:
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
                                         std::to_string(primitives.size()) + ")");
         const std::size_t threads = detail::resolve_threads(options.threads);
-        std::vector<PrimitiveRef<Scalar>> refs(primitives.size());
+        std::vector<PrimitiveRef<Scalar>> refs;
+        detail::reserve_huge(refs, primitives.size());
+        refs.resize(primitives.size());
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
         detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
@@ -74,7 +77,9 @@ public:
         });
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
         nodes_.shrink_to_fit();
+        detail::reserve_huge(original_index_, refs.size());
         original_index_.resize(refs.size());
+        detail::reserve_huge(primitives_, refs.size());
         if constexpr (std::is_default_constructible_v<Primitive>) {
             // Gathering primitives into leaf order is a random read of the whole input.
             primitives_.resize(refs.size());
@@ -85,7 +90,6 @@ public:
                 }
             });
         } else {
-            primitives_.reserve(refs.size());
             for (std::size_t i = 0; i < refs.size(); ++i) {
                 primitives_.push_back(std::move(primitives[refs[i].index]));
                 original_index_[i] = refs[i].index;

@@ -1,0 +1,39 @@
+#pragma once
+/// \file huge_pages.hpp
+/// Asks the kernel to back large, not yet touched build buffers with huge pages. On the
+/// project's VM the first touch of a 4 KiB page costs about 10 us: 128 MB of fresh memory
+/// took 330 ms to fill with 4 KiB pages and 15 ms with 2 MiB ones, and a 1M-triangle build
+/// touches that much. A hint only: without Linux (or when the kernel declines) nothing changes.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+namespace bvh::detail {
+
+/// Advises huge pages for the 2 MiB-aligned pages lying wholly inside [data, data + bytes).
+inline void advise_huge_pages(void* data, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr std::uintptr_t huge = std::uintptr_t(1) << 21;
+    if (bytes < 4 * huge) return;  // small buffers: a few faults, and possibly shared heap pages
+    const auto first = reinterpret_cast<std::uintptr_t>(data);
+    const std::uintptr_t begin = (first + huge - 1) & ~(huge - 1), end = (first + bytes) & ~(huge - 1);
+    if (begin < end) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#else
+    (void)data;
+    (void)bytes;
+#endif
+}
+
+/// v.reserve(count), with huge pages advised for the new storage (call before touching it).
+template <class T, class Allocator>
+void reserve_huge(std::vector<T, Allocator>& v, std::size_t count) {
+    v.reserve(count);
+    advise_huge_pages(v.data(), v.capacity() * sizeof(T));
+}
+
+}  // namespace bvh::detail
