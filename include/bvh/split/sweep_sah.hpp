@@ -33,7 +33,8 @@ struct SweepSahSplit {
         thread_local std::vector<double> right_weighted;
         right_weighted.resize(n);
         const PrimitiveRef<T>* refs = task.begin;
-        double best_cost = std::numeric_limits<double>::infinity();
+        // The cost grows with the weighted child area: compare that, and divide once.
+        double best_weighted = std::numeric_limits<double>::infinity();
         int best_axis = -1;
         std::size_t best_count = 0;
         for (int axis = 0; axis < 3; ++axis) {
@@ -50,15 +51,15 @@ struct SweepSahSplit {
             LaneBox<T> left;
             for (std::size_t i = 1; i < n; ++i) {
                 left.extend(LaneBox<T>(refs[sorted[i - 1].position].bounds));
-                const double cost = sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
-                if (cost < best_cost) {
-                    best_cost = cost;
+                const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
+                if (weighted < best_weighted) {
+                    best_weighted = weighted;
                     best_axis = axis;
                     best_count = i;
                 }
             }
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
+        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
         // Reorder the references into the best axis' order.
         thread_local std::vector<PrimitiveRef<T>> copy;
         copy.assign(task.begin, task.end);
@@ -76,7 +77,8 @@ private:
     /// The same split as the general path (same order, same ties), for n <= small_size.
     template <class T>
     static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
-        return split_small<small_size>(task, sah);
+        return task.size() <= small_size / 2 ? split_small<small_size / 2>(task, sah)
+                                             : split_small<small_size>(task, sah);
     }
 
     /// Sorts by rank: the rank of item i is the number of items ordered before it by
@@ -86,11 +88,11 @@ private:
     template <std::size_t Capacity, class T>
     static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
         const std::size_t n = task.size();
-        PrimitiveRef<T> refs[Capacity];
-        std::copy(task.begin, task.end, refs);
+        const PrimitiveRef<T>* refs = task.begin;
         std::uint32_t order[3][Capacity];
         double right_weighted[Capacity];
-        double best_cost = std::numeric_limits<double>::infinity();
+        // The cost grows with the weighted child area: compare that, and divide once.
+        double best_weighted = std::numeric_limits<double>::infinity();
         int best_axis = -1;
         std::size_t best_count = 0;
         for (int axis = 0; axis < 3; ++axis) {
@@ -105,35 +107,52 @@ private:
             LaneBox<T> left;
             for (std::size_t i = 1; i < n; ++i) {
                 left.extend(LaneBox<T>(refs[sorted[i - 1]].bounds));
-                const double cost = sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
-                if (cost < best_cost) {
-                    best_cost = cost;
+                const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
+                if (weighted < best_weighted) {
+                    best_weighted = weighted;
                     best_axis = axis;
                     best_count = i;
                 }
             }
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
-        const std::uint32_t* sorted = order[best_axis];
-        for (std::size_t i = 0; i < n; ++i) task.begin[i] = refs[sorted[i]];
+        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
+        permute(task.begin, order[best_axis], n);
         return Split<T>{best_axis, task.begin[best_count].centroid[best_axis], best_count};
+    }
+
+    /// items[i] = old items[sorted[i]] for i < n <= 32, in place, cycle by cycle.
+    template <class T>
+    static void permute(PrimitiveRef<T>* items, const std::uint32_t* sorted, std::size_t n) {
+        std::uint32_t done = 0;
+        for (std::uint32_t start = 0; start < n; ++start) {
+            if ((done >> start & 1) || sorted[start] == start) continue;
+            const PrimitiveRef<T> carried = items[start];
+            std::uint32_t i = start;
+            for (;;) {
+                done |= std::uint32_t(1) << i;
+                const std::uint32_t from = sorted[i];
+                if (from == start) break;
+                items[i] = items[from];
+                i = from;
+            }
+            items[i] = carried;
+        }
     }
 
     /// sorted[r] = index of the item of rank r by (centroid[axis], index), for n <= Capacity.
     /// For float the key and the index fit one 64-bit word, so a rank is one count of smaller
-    /// words: a fixed-length loop (padded with the largest word) that g++ vectorises.
+    /// words, and all ranks are counted at once in fixed-length loops (padded with the
+    /// largest word) that g++ vectorises.
     template <std::size_t Capacity, class T>
     static void rank_sort(const PrimitiveRef<T>* refs, std::size_t n, int axis, std::uint32_t* sorted) {
         if constexpr (sizeof(T) == 4) {
             std::uint64_t words[Capacity];
             for (std::size_t i = 0; i < Capacity; ++i)
                 words[i] = i < n ? std::uint64_t(sortable_bits(refs[i].centroid[axis])) << 32 | i : ~std::uint64_t(0);
-            for (std::size_t i = 0; i < n; ++i) {
-                const std::uint64_t word = words[i];
-                std::uint32_t rank = 0;
-                for (std::size_t j = 0; j < Capacity; ++j) rank += words[j] < word;
-                sorted[rank] = std::uint32_t(i);
-            }
+            std::uint64_t ranks[Capacity] = {};
+            for (std::size_t j = 0; j < n; ++j)  // the inner loop is a vector compare and add
+                for (std::size_t i = 0; i < Capacity; ++i) ranks[i] += words[j] < words[i];
+            for (std::size_t i = 0; i < n; ++i) sorted[ranks[i]] = std::uint32_t(i);
         } else {
             Keyed<T> items[Capacity];
             for (std::size_t i = 0; i < n; ++i) {  // insertion sort; equal keys keep index order
