@@ -8,9 +8,11 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <optional>
 
+#include "bvh/split/block_partition.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/sah.hpp"
 #include "bvh/split/split.hpp"
@@ -29,8 +31,6 @@ struct BinnedSahSplit {
         const SahNode<T> sah(task);
         if (!(sah.area > 0)) return std::nullopt;  // all primitives at one point: the builder falls back
 
-        std::array<std::array<LaneBox<T>, Bins>, 3> bins{};
-        std::array<std::array<std::size_t, Bins>, 3> counts{};
         const Vec3<T> origin = task.centroid_bounds.min;
         const Vec3<T> extent = task.centroid_bounds.extent();
         Vec3<T> scale(0);
@@ -41,14 +41,34 @@ struct BinnedSahSplit {
             const auto b = std::size_t((ref.centroid[axis] - origin[axis]) * scale[axis]);
             return std::min(b, Bins - 1);
         };
-        for (const PrimitiveRef<T>* ref = task.begin; ref != task.end; ++ref) {
-            const LaneBox<T> box(ref->bounds);
+        // The same bins, three axes at once in 4 lanes (g++ makes it one vector subtract,
+        // multiply, convert and min).
+        const T lane_origin[4] = {origin.x, origin.y, origin.z, origin.z};
+        const T lane_scale[4] = {scale.x, scale.y, scale.z, scale.z};
+        const auto add = [&](BinSet<T>& set, const PrimitiveRef<T>& ref) {
+            const T c[4] = {ref.centroid.x, ref.centroid.y, ref.centroid.z, ref.centroid.z};
+            std::uint32_t b[4];
+            for (int k = 0; k < 4; ++k)
+                b[k] = std::min(std::uint32_t(std::int32_t((c[k] - lane_origin[k]) * lane_scale[k])), std::uint32_t(Bins - 1));
+            const LaneBox<T> box(ref.bounds);
             for (int axis = 0; axis < 3; ++axis) {
-                const std::size_t b = bin_of(*ref, axis);
-                bins[axis][b].extend(box);
-                ++counts[axis][b];
+                set.boxes[axis][b[axis]].extend(box);
+                ++set.counts[axis][b[axis]];
             }
+        };
+        BinSet<T> bins;
+        const PrimitiveRef<T>* ref = task.begin;
+        if (task.size() >= 128) {
+            // Neighbouring primitives often fall into the same bins; two sets of bins, one
+            // for even and one for odd positions, halve the chains of dependent updates.
+            BinSet<T> odd;
+            for (; ref + 1 < task.end; ref += 2) {
+                add(bins, ref[0]);
+                add(odd, ref[1]);
+            }
+            bins.merge(odd);
         }
+        for (; ref != task.end; ++ref) add(bins, *ref);
 
         double best_cost = std::numeric_limits<double>::infinity();
         int best_axis = -1;
@@ -59,15 +79,15 @@ struct BinnedSahSplit {
             LaneBox<T> right;
             std::size_t right_count = 0;
             for (std::size_t i = Bins - 1; i > 0; --i) {
-                right.extend(bins[axis][i]);
-                right_count += counts[axis][i];
+                right.extend(bins.boxes[axis][i]);
+                right_count += bins.counts[axis][i];
                 right_weighted[i - 1] = sah.half_area(right) * double(right_count);
             }
             LaneBox<T> left;
             std::size_t left_count = 0;
             for (std::size_t i = 0; i + 1 < Bins; ++i) {
-                left.extend(bins[axis][i]);
-                left_count += counts[axis][i];
+                left.extend(bins.boxes[axis][i]);
+                left_count += bins.counts[axis][i];
                 if (left_count == 0 || left_count == task.size()) continue;
                 const double cost =
                     sah.split_cost(sah.half_area(left) * double(left_count) + right_weighted[i]);
@@ -84,50 +104,33 @@ struct BinnedSahSplit {
         // of their bins; their centroid boxes are gathered by the partition.
         ChildBounds<T> left, right;
         LaneBox<T> left_box, right_box;
-        for (std::size_t i = 0; i < Bins; ++i) (i <= best_bin ? left_box : right_box).extend(bins[best_axis][i]);
+        for (std::size_t i = 0; i < Bins; ++i) (i <= best_bin ? left_box : right_box).extend(bins.boxes[best_axis][i]);
         left.bounds = left_box.aabb();
         right.bounds = right_box.aabb();
-        const PrimitiveRef<T>* middle = partition(task.begin, task.end, left.centroid_bounds, right.centroid_bounds,
-                                                  [&](const PrimitiveRef<T>& ref) { return bin_of(ref, best_axis) <= best_bin; });
+        detail::SideBoxes<T> centroids;
+        const PrimitiveRef<T>* middle = detail::block_partition(task.begin, task.end, centroids, [&](const PrimitiveRef<T>& ref) {
+            return bin_of(ref, best_axis) <= best_bin;
+        });
+        left.centroid_bounds = centroids.left().aabb();
+        right.centroid_bounds = centroids.right().aabb();
         const T position = origin[best_axis] + T(best_bin + 1) / scale[best_axis];
         return Split<T>{best_axis, position, std::size_t(middle - task.begin), {{left, right}}};
     }
 
 private:
-    /// std::partition as libstdc++ implements it (the same order, so the same trees as
-    /// before), that also returns the centroid boxes of both sides: it reads every
-    /// primitive anyway, and the builder need not read them again.
-    template <class T, class GoesLeft>
-    static PrimitiveRef<T>* partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Aabb<T>& left_centroids,
-                                      Aabb<T>& right_centroids, GoesLeft goes_left) {
-        LaneBox<T> left, right;
-        for (;;) {
-            for (;; ++first) {
-                if (first == last) return finish(first, left, right, left_centroids, right_centroids);
-                if (!goes_left(*first)) break;
-                left.extend(LaneBox<T>(first->centroid));
-            }
-            for (--last;; --last) {
-                if (first == last) {  // *first goes right, and it is the last one
-                    right.extend(LaneBox<T>(first->centroid));
-                    return finish(first, left, right, left_centroids, right_centroids);
-                }
-                if (goes_left(*last)) break;
-                right.extend(LaneBox<T>(last->centroid));
-            }
-            std::iter_swap(first, last);
-            left.extend(LaneBox<T>(first->centroid));
-            right.extend(LaneBox<T>(last->centroid));
-            ++first;
-        }
-    }
+    /// Per axis and bin: the union of the primitives' boxes and their count.
     template <class T>
-    static PrimitiveRef<T>* finish(PrimitiveRef<T>* middle, const LaneBox<T>& left, const LaneBox<T>& right,
-                                   Aabb<T>& left_centroids, Aabb<T>& right_centroids) {
-        left_centroids = left.aabb();
-        right_centroids = right.aabb();
-        return middle;
-    }
+    struct BinSet {
+        std::array<std::array<LaneBox<T>, Bins>, 3> boxes{};
+        std::array<std::array<std::uint32_t, Bins>, 3> counts{};
+        void merge(const BinSet& other) {
+            for (int axis = 0; axis < 3; ++axis)
+                for (std::size_t i = 0; i < Bins; ++i) {
+                    boxes[axis][i].extend(other.boxes[axis][i]);
+                    counts[axis][i] += other.counts[axis][i];
+                }
+        }
+    };
 };
 
 }  // namespace bvh
