@@ -5,7 +5,7 @@
 /// without changing the result.
 
 #include <algorithm>
-#include <atomic>
+#include <condition_variable>
 #include <cstddef>
 #include <cstdint>
 #include <exception>
@@ -38,12 +38,16 @@ public:
 
     /// Reorders `refs` into leaf order and returns the nodes, root first.
     static std::vector<Node> build(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy) {
-        std::vector<Node> nodes;
-        if (refs.empty()) return nodes;
+        if (refs.empty()) return {};
         Builder builder(refs, options, policy);
+        const std::size_t threads = resolve_threads(options.threads);
+        const ChildBounds<T> root = builder.root_bounds(threads);
+        if (threads > 1 && refs.size() >= 2 * std::max<std::size_t>(options.parallel_threshold, 1))
+            return builder.build_parallel(threads, root);
+        std::vector<Node> nodes;
         reserve_huge(nodes, expected_nodes(refs.size()));
         nodes.emplace_back();
-        builder.build_node(nodes, 0, 0, refs.size(), 0, builder.root_bounds());
+        builder.build_node(nodes, 0, 0, refs.size(), 0, root);
         // An exact copy, also on huge pages (the caller's shrink_to_fit then has nothing to do).
         std::vector<Node> exact;
         reserve_huge(exact, nodes.size());
@@ -60,17 +64,16 @@ private:
 
     Builder(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy)
         : refs_(refs), options_(options), policy_(policy) {
-        spare_threads_ = resolve_threads(options.threads) - 1;
         // The invariant depth + levels_to_leaves(count) <= max_depth holds at the root and is
         // kept by every split, so no leaf is deeper than max_depth (<= 64, the traversal stack).
         max_depth_ = std::clamp<std::size_t>(options.max_depth, levels_to_leaves(refs.size(), MaxLeafSize), 64);
     }
 
     /// Box and centroid box of all refs; in parallel chunks (unions do not depend on the order).
-    ChildBounds<T> root_bounds() const {
+    ChildBounds<T> root_bounds(std::size_t threads) const {
         LaneBox<T> lane_bounds, lane_centroids;
         std::mutex merge;
-        for_each_chunk(refs_.size(), spare_threads_.load() + 1, std::size_t(1) << 16, [&](std::size_t begin, std::size_t end) {
+        for_each_chunk(refs_.size(), threads, std::size_t(1) << 16, [&](std::size_t begin, std::size_t end) {
             const ChildBounds<T> chunk = bounds_of(begin, end);
             const std::lock_guard<std::mutex> lock(merge);
             lane_bounds.extend(LaneBox<T>(chunk.bounds));
@@ -89,26 +92,25 @@ private:
         return {lane_bounds.aabb(), lane_centroids.aabb()};
     }
 
-    /// Builds the subtree of refs_[begin, end), whose boxes are `boxes`, into nodes[node].
-    void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
-                    std::size_t depth, const ChildBounds<T>& boxes) {
-        const Aabb<T>& bounds = boxes.bounds;
-        const Aabb<T>& centroid_bounds = boxes.centroid_bounds;
-        nodes[node].bounds = bounds;
-        const std::size_t count = end - begin;
-        const auto make_leaf = [&] {
-            nodes[node].index = std::uint32_t(begin);
-            nodes[node].count = std::uint32_t(count);
-        };
-        if (count == 1) return make_leaf();
+    /// How a node is split: the left child's size (0 = make it a leaf) and both children's boxes.
+    struct Decision {
+        std::size_t left_count = 0;
+        std::array<ChildBounds<T>, 2> children;
+    };
 
+    /// Asks the policy, enforces the leaf cap and the depth bound, falls back to the median;
+    /// reorders refs_[begin, end) so that the left child comes first.
+    Decision decide(std::size_t begin, std::size_t end, std::size_t depth, const ChildBounds<T>& boxes) {
+        const std::size_t count = end - begin;
+        Decision decision;
+        if (count == 1) return decision;
         std::size_t left_count = 0;
         std::optional<std::array<ChildBounds<T>, 2>> children;
         const bool at_depth_limit = depth + levels_to_leaves(count, MaxLeafSize) >= max_depth_;
         if (at_depth_limit) {
-            if (count <= MaxLeafSize) return make_leaf();
+            if (count <= MaxLeafSize) return decision;
         } else {
-            SplitTask<T> task{refs_.data() + begin, refs_.data() + end, bounds, centroid_bounds,
+            SplitTask<T> task{refs_.data() + begin, refs_.data() + end, boxes.bounds, boxes.centroid_bounds,
                               depth,                MaxLeafSize,         options_};
             auto split = policy_(task);
             if (split) {
@@ -121,68 +123,217 @@ private:
             }
             if (left_count == 0 || left_count >= count) {
                 left_count = 0;
-                if (count <= MaxLeafSize) return make_leaf();  // no usable split, and a leaf is allowed
+                if (count <= MaxLeafSize) return decision;  // no usable split, and a leaf is allowed
             }
         }
         if (left_count == 0) {
-            left_count = median_split(begin, end, centroid_bounds);
+            left_count = median_split(begin, end, boxes.centroid_bounds);
             children.reset();
         }
-        const std::size_t middle = begin + left_count;
-        if (!children) children = {{bounds_of(begin, middle), bounds_of(middle, end)}};
+        decision.left_count = left_count;
+        decision.children = children ? *children
+                                     : std::array<ChildBounds<T>, 2>{bounds_of(begin, begin + left_count),
+                                                                     bounds_of(begin + left_count, end)};
+        return decision;
+    }
 
+    /// Builds the subtree of refs_[begin, end), whose boxes are `boxes`, into nodes[node],
+    /// depth first: a node's two children are appended, then the left subtree, then the right.
+    void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
+                    std::size_t depth, const ChildBounds<T>& boxes) {
+        nodes[node].bounds = boxes.bounds;
+        const Decision decision = decide(begin, end, depth, boxes);
+        if (decision.left_count == 0) {
+            nodes[node].index = std::uint32_t(begin);
+            nodes[node].count = std::uint32_t(end - begin);
+            return;
+        }
         const auto first_child = std::uint32_t(nodes.size());
         nodes[node].index = first_child;
         nodes[node].count = 0;
         nodes.emplace_back();
         nodes.emplace_back();
-        if (end - middle >= options_.parallel_threshold && acquire_thread()) {
-            build_in_parallel(nodes, first_child, begin, middle, end, depth + 1, *children);
-        } else {
-            const ChildBounds<T> right = (*children)[1];  // build_node may reuse `children`'s storage
-            build_node(nodes, first_child, begin, middle, depth + 1, (*children)[0]);
-            build_node(nodes, first_child + 1, middle, end, depth + 1, right);
-        }
+        const std::size_t middle = begin + decision.left_count;
+        build_node(nodes, first_child, begin, middle, depth + 1, decision.children[0]);
+        build_node(nodes, first_child + 1, middle, end, depth + 1, decision.children[1]);
     }
 
-    /// Builds the right subtree on another thread into nodes of its own, then appends them
-    /// after the left subtree's: the same depth-first layout as the serial build.
-    void build_in_parallel(std::vector<Node>& nodes, std::uint32_t left, std::size_t begin, std::size_t middle,
-                           std::size_t end, std::size_t depth, const std::array<ChildBounds<T>, 2>& children) {
-        std::vector<Node> right_nodes;
-        reserve_huge(right_nodes, expected_nodes(end - middle));
-        right_nodes.emplace_back();
-        std::exception_ptr failure;
-        std::thread worker([&] {
+    // ---- Parallel build -----------------------------------------------------------------
+    // Nodes of at least `cut` primitives ("top" nodes) are split as tasks of their own; smaller
+    // ones are built whole, as subtree tasks, into the arena of the worker that took them.
+    // Workers always take the largest pending task (top nodes first, then the subtrees longest
+    // first), so no worker waits on another until the last subtrees. The nodes are then laid
+    // out exactly as the serial build lays them out, so the tree does not depend on the threads.
+
+    struct TopNode {
+        Aabb<T> bounds;
+        std::size_t begin = 0, end = 0;
+        std::uint32_t left = 0;      ///< inner top node: children in top_ (right = left + 1)
+        bool is_leaf = false;        ///< a top node may be a leaf (depth bound, policy)
+        bool is_subtree = false;     ///< built whole, into arenas_[worker][offset, offset + size)
+        std::size_t worker = 0, offset = 0, size = 0;
+    };
+    struct Task {
+        std::uint32_t top;
+        std::size_t depth;
+        ChildBounds<T> boxes;
+    };
+
+    std::vector<Node> build_parallel(std::size_t threads, const ChildBounds<T>& root) {
+        const std::size_t n = refs_.size();
+        cut_ = std::max({options_.parallel_threshold, n / (8 * threads), std::size_t(2)});
+        top_.reserve(64);
+        top_.push_back({root.bounds, 0, n});
+        pending_.push_back({0, 0, root});
+        busy_ = 0;
+        arenas_.resize(threads);
+        std::vector<std::exception_ptr> failures(threads);
+        const auto work = [&](std::size_t worker) {
             try {
-                build_node(right_nodes, 0, middle, end, depth, children[1]);
+                run_tasks(worker);
             } catch (...) {
-                failure = std::current_exception();
+                failures[worker] = std::current_exception();
+                const std::lock_guard<std::mutex> lock(mutex_);
+                failed_ = true;
+                wake_.notify_all();
             }
-            spare_threads_.fetch_add(1);
-        });
+        };
+        std::vector<std::thread> workers;
+        workers.reserve(threads - 1);
         try {
-            build_node(nodes, left, begin, middle, depth, children[0]);
+            for (std::size_t w = 1; w < threads; ++w) workers.emplace_back(work, w);
         } catch (...) {
-            worker.join();
+            {
+                const std::lock_guard<std::mutex> lock(mutex_);
+                failed_ = true;
+                wake_.notify_all();
+            }
+            for (auto& thread : workers) thread.join();
             throw;
         }
-        worker.join();
-        if (failure) std::rethrow_exception(failure);
-        const auto base = std::uint32_t(nodes.size());
-        const auto relocate = [base](Node n) {
-            if (!n.is_leaf()) n.index = base + n.index - 1;  // local index 0 is the subtree root
-            return n;
-        };
-        nodes[left + 1] = relocate(right_nodes[0]);
-        for (std::size_t i = 1; i < right_nodes.size(); ++i) nodes.push_back(relocate(right_nodes[i]));
+        work(0);
+        for (auto& thread : workers) thread.join();
+        for (auto& failure : failures)
+            if (failure) std::rethrow_exception(failure);
+        return assemble(threads);
     }
 
-    bool acquire_thread() {
-        std::size_t spare = spare_threads_.load();
-        while (spare > 0)
-            if (spare_threads_.compare_exchange_weak(spare, spare - 1)) return true;
-        return false;
+    void run_tasks(std::size_t worker) {
+        for (;;) {
+            Task task{};
+            {
+                std::unique_lock<std::mutex> lock(mutex_);
+                wake_.wait(lock, [&] { return failed_ || !pending_.empty() || busy_ == 0; });
+                if (failed_ || pending_.empty()) return;  // failed, or nothing pending and nobody busy
+                const auto largest = std::max_element(pending_.begin(), pending_.end(), [&](const Task& a, const Task& b) {
+                    return size_of(a) < size_of(b);
+                });
+                task = *largest;
+                *largest = pending_.back();
+                pending_.pop_back();
+                ++busy_;
+            }
+            run_task(worker, task);
+            const std::lock_guard<std::mutex> lock(mutex_);
+            --busy_;
+            wake_.notify_all();
+        }
+    }
+
+    std::size_t size_of(const Task& task) const { return top_[task.top].end - top_[task.top].begin; }
+
+    void run_task(std::size_t worker, const Task& task) {
+        std::size_t begin, end;
+        {
+            const std::lock_guard<std::mutex> lock(mutex_);  // top_ may grow (and move) meanwhile
+            begin = top_[task.top].begin;
+            end = top_[task.top].end;
+        }
+        if (end - begin < cut_) {
+            std::vector<Node>& arena = arenas_[worker];
+            if (arena.capacity() == 0) reserve_huge(arena, expected_nodes(refs_.size()));
+            const std::size_t offset = arena.size();
+            arena.emplace_back();
+            build_node(arena, std::uint32_t(offset), begin, end, task.depth, task.boxes);
+            const std::lock_guard<std::mutex> lock(mutex_);
+            TopNode& top = top_[task.top];
+            top.is_subtree = true;
+            top.worker = worker;
+            top.offset = offset;
+            top.size = arena.size() - offset;
+            return;
+        }
+        const Decision decision = decide(begin, end, task.depth, task.boxes);
+        const std::lock_guard<std::mutex> lock(mutex_);
+        if (decision.left_count == 0) {
+            top_[task.top].is_leaf = true;
+            return;
+        }
+        const auto left = std::uint32_t(top_.size());
+        const std::size_t middle = begin + decision.left_count;
+        top_[task.top].left = left;
+        top_.push_back({decision.children[0].bounds, begin, middle});
+        top_.push_back({decision.children[1].bounds, middle, end});
+        pending_.push_back({left, task.depth + 1, decision.children[0]});
+        pending_.push_back({left + 1, task.depth + 1, decision.children[1]});
+    }
+
+    /// Lays the top nodes and the subtrees out depth first, as build_node would have.
+    std::vector<Node> assemble(std::size_t threads) {
+        struct Copy {
+            const TopNode* subtree;
+            std::size_t base;  ///< where the subtree's nodes after its root go
+        };
+        std::vector<Copy> copies;
+        std::size_t total = 1;
+        for (const TopNode& top : top_) {
+            if (top.is_subtree) total += top.size - 1;
+            else if (!top.is_leaf) total += 2;
+        }
+        std::vector<Node> nodes;
+        reserve_huge(nodes, total);
+        nodes.resize(total);
+        std::size_t next = 1;
+        // Explicit stack, right child pushed first: the order of a recursive depth-first walk.
+        std::vector<std::pair<std::uint32_t, std::size_t>> stack{{0u, std::size_t(0)}};  // (top, slot)
+        while (!stack.empty()) {
+            const auto [index, slot] = stack.back();
+            stack.pop_back();
+            const TopNode& top = top_[index];
+            if (top.is_subtree) {
+                const std::size_t base = next;
+                next += top.size - 1;
+                nodes[slot] = relocated(arenas_[top.worker][top.offset], top.offset, base);
+                copies.push_back({&top, base});
+            } else if (top.is_leaf) {
+                nodes[slot].bounds = top.bounds;
+                nodes[slot].index = std::uint32_t(top.begin);
+                nodes[slot].count = std::uint32_t(top.end - top.begin);
+            } else {
+                nodes[slot].bounds = top.bounds;
+                nodes[slot].index = std::uint32_t(next);
+                nodes[slot].count = 0;
+                stack.push_back({top.left + 1, next + 1});
+                stack.push_back({top.left, next});
+                next += 2;
+            }
+        }
+        for_each_chunk(copies.size(), threads, 2, [&](std::size_t first, std::size_t last) {
+            for (std::size_t c = first; c < last; ++c) {
+                const TopNode& top = *copies[c].subtree;
+                const Node* from = arenas_[top.worker].data() + top.offset;
+                for (std::size_t i = 1; i < top.size; ++i)
+                    nodes[copies[c].base + i - 1] = relocated(from[i], top.offset, copies[c].base);
+            }
+        });
+        return nodes;
+    }
+
+    /// An arena node of the subtree at `offset`, with its child index moved to the final layout
+    /// (the subtree's node at offset + k, k >= 1, goes to base + k - 1).
+    static Node relocated(Node node, std::size_t offset, std::size_t base) {
+        if (!node.is_leaf()) node.index = std::uint32_t(base + (node.index - offset) - 1);
+        return node;
     }
 
     std::size_t partition(std::size_t begin, std::size_t end, const Split<T>& split) {
@@ -207,8 +358,16 @@ private:
     std::vector<Ref>& refs_;
     const BuildOptions& options_;
     const Policy& policy_;
-    std::atomic<std::size_t> spare_threads_{0};
     std::size_t max_depth_ = 64;
+    // Parallel build only; top_, pending_, busy_ and failed_ are guarded by mutex_.
+    std::size_t cut_ = 0;
+    std::vector<TopNode> top_;
+    std::vector<Task> pending_;
+    std::size_t busy_ = 0;
+    bool failed_ = false;
+    std::vector<std::vector<Node>> arenas_;
+    std::mutex mutex_;
+    std::condition_variable wake_;
 };
 
 }  // namespace bvh::detail
