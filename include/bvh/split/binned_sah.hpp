@@ -70,7 +70,8 @@ struct BinnedSahSplit {
         }
         for (; ref != task.end; ++ref) add(bins, *ref);
 
-        double best_cost = std::numeric_limits<double>::infinity();
+        // The cost grows with the weighted child area: compare that, and divide once.
+        double best_weighted = std::numeric_limits<double>::infinity();
         int best_axis = -1;
         std::size_t best_bin = 0;  // the left side holds bins 0..best_bin
         for (int axis = 0; axis < 3; ++axis) {
@@ -89,16 +90,15 @@ struct BinnedSahSplit {
                 left.extend(bins.boxes[axis][i]);
                 left_count += bins.counts[axis][i];
                 if (left_count == 0 || left_count == task.size()) continue;
-                const double cost =
-                    sah.split_cost(sah.half_area(left) * double(left_count) + right_weighted[i]);
-                if (cost < best_cost) {
-                    best_cost = cost;
+                const double weighted = sah.half_area(left) * double(left_count) + right_weighted[i];
+                if (weighted < best_weighted) {
+                    best_weighted = weighted;
                     best_axis = axis;
                     best_bin = i;
                 }
             }
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
+        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
         // Partition by bin index, not by a plane position, so that no centroid lands on the
         // other side of the plane than it was counted on. The children's boxes are the unions
         // of their bins; their centroid boxes are gathered by the partition.
