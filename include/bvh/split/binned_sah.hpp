@@ -11,6 +11,11 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <type_traits>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "bvh/split/block_partition.hpp"
 #include "bvh/split/lane_box.hpp"
@@ -37,19 +42,36 @@ struct BinnedSahSplit {
         for (int axis = 0; axis < 3; ++axis)
             if (extent[axis] > 0) scale[axis] = T(Bins) / extent[axis];
         // (c - origin) * scale is exact under power-of-two scaling of the scene.
+        // Clamped before the conversion, which keeps it in range (NaN, from a tiny extent whose
+        // scale overflowed, goes to the last bin).
         const auto bin_of = [&](const PrimitiveRef<T>& ref, int axis) {
-            const auto b = std::size_t((ref.centroid[axis] - origin[axis]) * scale[axis]);
-            return std::min(b, Bins - 1);
+            const T position = (ref.centroid[axis] - origin[axis]) * scale[axis];
+            return std::size_t(position < T(Bins - 1) ? position : T(Bins - 1));
         };
-        // The same bins, three axes at once in 4 lanes (g++ makes it one vector subtract,
-        // multiply, convert and min).
+        // The same bins, three axes at once in 4 lanes. g++ does not vectorise this; for float
+        // it is written with SSE2 (min_ps also sends NaN to the last bin).
         const T lane_origin[4] = {origin.x, origin.y, origin.z, origin.z};
         const T lane_scale[4] = {scale.x, scale.y, scale.z, scale.z};
-        const auto add = [&](BinSet<T>& set, const PrimitiveRef<T>& ref) {
+        const auto bins_of = [&](const PrimitiveRef<T>& ref, std::int32_t (&b)[4]) {
+#if defined(__SSE2__)
+            if constexpr (std::is_same_v<T, float>) {
+                static_assert(offsetof(PrimitiveRef<float>, index) == offsetof(PrimitiveRef<float>, centroid) + 12);
+                __m128 c = _mm_loadu_ps(&ref.centroid.x);  // x y z and the index's bits
+                c = _mm_shuffle_ps(c, c, _MM_SHUFFLE(2, 2, 1, 0));
+                const __m128 position = _mm_mul_ps(_mm_sub_ps(c, _mm_loadu_ps(lane_origin)), _mm_loadu_ps(lane_scale));
+                _mm_storeu_si128(reinterpret_cast<__m128i*>(b), _mm_cvttps_epi32(_mm_min_ps(position, _mm_set1_ps(T(Bins - 1)))));
+                return;
+            }
+#endif
             const T c[4] = {ref.centroid.x, ref.centroid.y, ref.centroid.z, ref.centroid.z};
-            std::uint32_t b[4];
-            for (int k = 0; k < 4; ++k)
-                b[k] = std::min(std::uint32_t(std::int32_t((c[k] - lane_origin[k]) * lane_scale[k])), std::uint32_t(Bins - 1));
+            for (int k = 0; k < 4; ++k) {
+                const T position = (c[k] - lane_origin[k]) * lane_scale[k];
+                b[k] = std::int32_t(position < T(Bins - 1) ? position : T(Bins - 1));
+            }
+        };
+        const auto add = [&](BinSet<T>& set, const PrimitiveRef<T>& ref) {
+            std::int32_t b[4];
+            bins_of(ref, b);
             const LaneBox<T> box(ref.bounds);
             for (int axis = 0; axis < 3; ++axis) {
                 set.boxes[axis][b[axis]].extend(box);
