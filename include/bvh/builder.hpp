@@ -50,7 +50,7 @@ public:
         builder.build_node(nodes, 0, 0, refs.size(), 0, root);
         // An exact copy, also on huge pages (the caller's shrink_to_fit then has nothing to do).
         std::vector<Node> exact;
-        reserve_huge(exact, nodes.size());
+        reserve_huge(exact, nodes.size(), true);
         exact.insert(exact.end(), nodes.begin(), nodes.end());
         return exact;
     }
@@ -291,7 +291,7 @@ private:
             else if (!top.is_leaf) total += 2;
         }
         std::vector<Node> nodes;
-        reserve_huge(nodes, total);
+        reserve_huge(nodes, total, true);
         nodes.resize(total);
         std::size_t next = 1;
         // Explicit stack, right child pushed first: the order of a recursive depth-first walk.

@@ -60,7 +60,7 @@ public:
                                         std::to_string(primitives.size()) + ")");
         const std::size_t threads = detail::resolve_threads(options.threads);
         std::vector<PrimitiveRef<Scalar>> refs;
-        detail::reserve_huge(refs, primitives.size());
+        detail::reserve_huge(refs, primitives.size(), true);
         refs.resize(primitives.size());
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
@@ -77,9 +77,9 @@ public:
         });
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
         nodes_.shrink_to_fit();
-        detail::reserve_huge(original_index_, refs.size());
+        detail::reserve_huge(original_index_, refs.size(), true);
         original_index_.resize(refs.size());
-        detail::reserve_huge(primitives_, refs.size());
+        detail::reserve_huge(primitives_, refs.size(), true);
         if constexpr (std::is_default_constructible_v<Primitive>) {
             // Gathering primitives into leaf order is a random read of the whole input.
             primitives_.resize(refs.size());
