@@ -15,17 +15,17 @@
 
 namespace bvh::detail {
 
-/// Advises huge pages for the 2 MiB-aligned pages lying wholly inside [data, data + bytes);
-/// with `populate`, also faults the whole range in with one call (MADV_POPULATE_WRITE,
-/// Linux 5.14): for buffers that will be filled completely, that is cheaper than a trap per
-/// page (40 MB: 9 -> 6 ms; the 4 KiB pages at the ends: ~30 % less).
+/// Advises huge pages for the 2 MiB-aligned pages lying wholly inside [data, data + bytes)
+/// (from 4 MB); with `populate`, also faults the whole range in with one call
+/// (MADV_POPULATE_WRITE, Linux 5.14) from 64 KB: for buffers that will be filled completely,
+/// that is cheaper than a trap per page (40 MB: 9 -> 6 ms; 4 KiB pages: ~30 % less).
 inline void advise_huge_pages(void* data, std::size_t bytes, bool populate = false) {
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
     constexpr std::uintptr_t huge = std::uintptr_t(1) << 21, small = std::uintptr_t(1) << 12;
-    if (bytes < 2 * huge) return;  // small buffers: a few faults, and possibly shared heap pages
+    if (bytes < 16 * small) return;  // a few faults at most
     const auto first = reinterpret_cast<std::uintptr_t>(data);
     const std::uintptr_t begin = (first + huge - 1) & ~(huge - 1), end = (first + bytes) & ~(huge - 1);
-    if (begin < end) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+    if (bytes >= 2 * huge && begin < end) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
 #if defined(MADV_POPULATE_WRITE)
     // Only the pages wholly inside the buffer: the allocator may use the partial ones.
     const std::uintptr_t page_begin = (first + small - 1) & ~(small - 1), page_end = (first + bytes) & ~(small - 1);
