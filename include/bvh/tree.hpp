@@ -17,6 +17,7 @@
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
 #include "bvh/hit.hpp"
+#include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/node_pair.hpp"
 #include "bvh/pair_ray.hpp"
@@ -60,7 +61,9 @@ public:
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
                                         std::to_string(primitives.size()) + ")");
         const std::size_t threads = detail::resolve_threads(options.threads);
-        std::vector<PrimitiveRef<Scalar>> refs(primitives.size());
+        std::vector<PrimitiveRef<Scalar>> refs;
+        detail::reserve_huge(refs, primitives.size(), true);
+        refs.resize(primitives.size());
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
         detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
@@ -77,7 +80,9 @@ public:
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
         nodes_.shrink_to_fit();
         make_pairs(threads);
+        detail::reserve_huge(original_index_, refs.size(), true);
         original_index_.resize(refs.size());
+        detail::reserve_huge(primitives_, refs.size(), true);
         if constexpr (std::is_default_constructible_v<Primitive>) {
             // Gathering primitives into leaf order is a random read of the whole input.
             primitives_.resize(refs.size());
@@ -88,7 +93,6 @@ public:
                 }
             });
         } else {
-            primitives_.reserve(refs.size());
             for (std::size_t i = 0; i < refs.size(); ++i) {
                 primitives_.push_back(std::move(primitives[refs[i].index]));
                 original_index_[i] = refs[i].index;
@@ -286,6 +290,7 @@ private:
             return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
         };
         root_ = ref(nodes_[0]);
+        detail::reserve_huge(pairs_, (nodes_.size() - 1) / 2, true);
         pairs_.resize((nodes_.size() - 1) / 2);
         detail::for_each_chunk(pairs_.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k)

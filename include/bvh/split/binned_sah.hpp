@@ -8,9 +8,16 @@
 #include <algorithm>
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <optional>
+#include <type_traits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include "bvh/split/block_partition.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/sah.hpp"
 #include "bvh/split/split.hpp"
@@ -29,28 +36,64 @@ struct BinnedSahSplit {
         const SahNode<T> sah(task);
         if (!(sah.area > 0)) return std::nullopt;  // all primitives at one point: the builder falls back
 
-        std::array<std::array<LaneBox<T>, Bins>, 3> bins{};
-        std::array<std::array<std::size_t, Bins>, 3> counts{};
         const Vec3<T> origin = task.centroid_bounds.min;
         const Vec3<T> extent = task.centroid_bounds.extent();
         Vec3<T> scale(0);
         for (int axis = 0; axis < 3; ++axis)
             if (extent[axis] > 0) scale[axis] = T(Bins) / extent[axis];
         // (c - origin) * scale is exact under power-of-two scaling of the scene.
+        // Clamped before the conversion, which keeps it in range (NaN, from a tiny extent whose
+        // scale overflowed, goes to the last bin).
         const auto bin_of = [&](const PrimitiveRef<T>& ref, int axis) {
-            const auto b = std::size_t((ref.centroid[axis] - origin[axis]) * scale[axis]);
-            return std::min(b, Bins - 1);
+            const T position = (ref.centroid[axis] - origin[axis]) * scale[axis];
+            return std::size_t(position < T(Bins - 1) ? position : T(Bins - 1));
         };
-        for (const PrimitiveRef<T>* ref = task.begin; ref != task.end; ++ref) {
-            const LaneBox<T> box(ref->bounds);
-            for (int axis = 0; axis < 3; ++axis) {
-                const std::size_t b = bin_of(*ref, axis);
-                bins[axis][b].extend(box);
-                ++counts[axis][b];
+        // The same bins, three axes at once in 4 lanes. g++ does not vectorise this; for float
+        // it is written with SSE2 (min_ps also sends NaN to the last bin).
+        const T lane_origin[4] = {origin.x, origin.y, origin.z, origin.z};
+        const T lane_scale[4] = {scale.x, scale.y, scale.z, scale.z};
+        const auto bins_of = [&](const PrimitiveRef<T>& ref, std::int32_t (&b)[4]) {
+#if defined(__SSE2__)
+            if constexpr (std::is_same_v<T, float>) {
+                static_assert(offsetof(PrimitiveRef<float>, index) == offsetof(PrimitiveRef<float>, centroid) + 12);
+                __m128 c = _mm_loadu_ps(&ref.centroid.x);  // x y z and the index's bits
+                c = _mm_shuffle_ps(c, c, _MM_SHUFFLE(2, 2, 1, 0));
+                const __m128 position = _mm_mul_ps(_mm_sub_ps(c, _mm_loadu_ps(lane_origin)), _mm_loadu_ps(lane_scale));
+                _mm_storeu_si128(reinterpret_cast<__m128i*>(b), _mm_cvttps_epi32(_mm_min_ps(position, _mm_set1_ps(T(Bins - 1)))));
+                return;
             }
+#endif
+            const T c[4] = {ref.centroid.x, ref.centroid.y, ref.centroid.z, ref.centroid.z};
+            for (int k = 0; k < 4; ++k) {
+                const T position = (c[k] - lane_origin[k]) * lane_scale[k];
+                b[k] = std::int32_t(position < T(Bins - 1) ? position : T(Bins - 1));
+            }
+        };
+        const auto add = [&](BinSet<T>& set, const PrimitiveRef<T>& ref) {
+            std::int32_t b[4];
+            bins_of(ref, b);
+            const LaneBox<T> box(ref.bounds);
+            for (int axis = 0; axis < 3; ++axis) {
+                set.boxes[axis][b[axis]].extend(box);
+                ++set.counts[axis][b[axis]];
+            }
+        };
+        BinSet<T> bins;
+        const PrimitiveRef<T>* ref = task.begin;
+        if (task.size() >= 128) {
+            // Neighbouring primitives often fall into the same bins; two sets of bins, one
+            // for even and one for odd positions, halve the chains of dependent updates.
+            BinSet<T> odd;
+            for (; ref + 1 < task.end; ref += 2) {
+                add(bins, ref[0]);
+                add(odd, ref[1]);
+            }
+            bins.merge(odd);
         }
+        for (; ref != task.end; ++ref) add(bins, *ref);
 
-        double best_cost = std::numeric_limits<double>::infinity();
+        // The cost grows with the weighted child area: compare that, and divide once.
+        double best_weighted = std::numeric_limits<double>::infinity();
         int best_axis = -1;
         std::size_t best_bin = 0;  // the left side holds bins 0..best_bin
         for (int axis = 0; axis < 3; ++axis) {
@@ -59,35 +102,57 @@ struct BinnedSahSplit {
             LaneBox<T> right;
             std::size_t right_count = 0;
             for (std::size_t i = Bins - 1; i > 0; --i) {
-                right.extend(bins[axis][i]);
-                right_count += counts[axis][i];
+                right.extend(bins.boxes[axis][i]);
+                right_count += bins.counts[axis][i];
                 right_weighted[i - 1] = sah.half_area(right) * double(right_count);
             }
             LaneBox<T> left;
             std::size_t left_count = 0;
             for (std::size_t i = 0; i + 1 < Bins; ++i) {
-                left.extend(bins[axis][i]);
-                left_count += counts[axis][i];
+                left.extend(bins.boxes[axis][i]);
+                left_count += bins.counts[axis][i];
                 if (left_count == 0 || left_count == task.size()) continue;
-                const double cost =
-                    sah.split_cost(sah.half_area(left) * double(left_count) + right_weighted[i]);
-                if (cost < best_cost) {
-                    best_cost = cost;
+                const double weighted = sah.half_area(left) * double(left_count) + right_weighted[i];
+                if (weighted < best_weighted) {
+                    best_weighted = weighted;
                     best_axis = axis;
                     best_bin = i;
                 }
             }
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
+        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
         // Partition by bin index, not by a plane position, so that no centroid lands on the
-        // other side of the plane than it was counted on.
-        const PrimitiveRef<T>* middle = std::partition(task.begin, task.end, [&](const PrimitiveRef<T>& ref) {
+        // other side of the plane than it was counted on. The children's boxes are the unions
+        // of their bins; their centroid boxes are gathered by the partition.
+        ChildBounds<T> left, right;
+        LaneBox<T> left_box, right_box;
+        for (std::size_t i = 0; i < Bins; ++i) (i <= best_bin ? left_box : right_box).extend(bins.boxes[best_axis][i]);
+        left.bounds = left_box.aabb();
+        right.bounds = right_box.aabb();
+        detail::SideBoxes<T> centroids;
+        const PrimitiveRef<T>* middle = detail::block_partition(task.begin, task.end, centroids, [&](const PrimitiveRef<T>& ref) {
             return bin_of(ref, best_axis) <= best_bin;
         });
+        left.centroid_bounds = centroids.left().aabb();
+        right.centroid_bounds = centroids.right().aabb();
         const T position = origin[best_axis] + T(best_bin + 1) / scale[best_axis];
-        return Split<T>{best_axis, position, std::size_t(middle - task.begin)};
+        return Split<T>{best_axis, position, std::size_t(middle - task.begin), {{left, right}}};
     }
 
+private:
+    /// Per axis and bin: the union of the primitives' boxes and their count.
+    template <class T>
+    struct BinSet {
+        std::array<std::array<LaneBox<T>, Bins>, 3> boxes{};
+        std::array<std::array<std::uint32_t, Bins>, 3> counts{};
+        void merge(const BinSet& other) {
+            for (int axis = 0; axis < 3; ++axis)
+                for (std::size_t i = 0; i < Bins; ++i) {
+                    boxes[axis][i].extend(other.boxes[axis][i]);
+                    counts[axis][i] += other.counts[axis][i];
+                }
+        }
+    };
 };
 
 }  // namespace bvh

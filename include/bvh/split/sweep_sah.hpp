@@ -25,14 +25,16 @@ struct SweepSahSplit {
     std::optional<Split<T>> operator()(SplitTask<T>& task) const {
         const SahNode<T> sah(task);
         const std::size_t n = task.size();
-        if (n < 2 || !(sah.area > 0)) return std::nullopt;
+        if (n < 2 || !(sah.area > 0) || sah.leaf_is_certain(task)) return std::nullopt;
+        if (n <= small_size) return split_small(task, sah);
         // Centroids are sorted as (key, position) pairs by an LSD radix sort: O(n) per node,
         // so O(n log n) for the tree. Scratch is reused per thread.
         thread_local std::vector<Keyed<T>> order[3], scratch;
         thread_local std::vector<double> right_weighted;
         right_weighted.resize(n);
         const PrimitiveRef<T>* refs = task.begin;
-        double best_cost = std::numeric_limits<double>::infinity();
+        // The cost grows with the weighted child area: compare that, and divide once.
+        double best_weighted = std::numeric_limits<double>::infinity();
         int best_axis = -1;
         std::size_t best_count = 0;
         for (int axis = 0; axis < 3; ++axis) {
@@ -49,15 +51,15 @@ struct SweepSahSplit {
             LaneBox<T> left;
             for (std::size_t i = 1; i < n; ++i) {
                 left.extend(LaneBox<T>(refs[sorted[i - 1].position].bounds));
-                const double cost = sah.split_cost(sah.half_area(left) * double(i) + right_weighted[i]);
-                if (cost < best_cost) {
-                    best_cost = cost;
+                const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
+                if (weighted < best_weighted) {
+                    best_weighted = weighted;
                     best_axis = axis;
                     best_count = i;
                 }
             }
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, best_cost)) return std::nullopt;
+        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
         // Reorder the references into the best axis' order.
         thread_local std::vector<PrimitiveRef<T>> copy;
         copy.assign(task.begin, task.end);
@@ -67,6 +69,102 @@ struct SweepSahSplit {
     }
 
 private:
+    /// Nodes up to this size are split with arrays on the stack: the binned SAH hands every
+    /// node of <= Bins primitives here, and the vectors and sorts of the general path were a
+    /// fifth of its build time (perf, 1M soup).
+    static constexpr std::size_t small_size = 32;
+
+    /// The same split as the general path (same order, same ties), for n <= small_size.
+    template <class T>
+    static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
+        return task.size() <= small_size / 2 ? split_small<small_size / 2>(task, sah)
+                                             : split_small<small_size>(task, sah);
+    }
+
+    /// Sorts by rank: the rank of item i is the number of items ordered before it by
+    /// (key, index). The inner loop has a fixed length (keys are padded with the largest
+    /// value, which no finite centroid takes), so g++ vectorises it: cheaper than any
+    /// comparison sort at these sizes.
+    template <std::size_t Capacity, class T>
+    static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
+        const std::size_t n = task.size();
+        const PrimitiveRef<T>* refs = task.begin;
+        std::uint32_t order[3][Capacity];
+        double right_weighted[Capacity];
+        // The cost grows with the weighted child area: compare that, and divide once.
+        double best_weighted = std::numeric_limits<double>::infinity();
+        int best_axis = -1;
+        std::size_t best_count = 0;
+        for (int axis = 0; axis < 3; ++axis) {
+            if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
+            std::uint32_t* sorted = order[axis];
+            rank_sort<Capacity>(refs, n, axis, sorted);
+            LaneBox<T> right;
+            for (std::size_t i = n - 1; i > 0; --i) {
+                right.extend(LaneBox<T>(refs[sorted[i]].bounds));
+                right_weighted[i] = sah.half_area(right) * double(n - i);
+            }
+            LaneBox<T> left;
+            for (std::size_t i = 1; i < n; ++i) {
+                left.extend(LaneBox<T>(refs[sorted[i - 1]].bounds));
+                const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
+                if (weighted < best_weighted) {
+                    best_weighted = weighted;
+                    best_axis = axis;
+                    best_count = i;
+                }
+            }
+        }
+        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
+        permute(task.begin, order[best_axis], n);
+        return Split<T>{best_axis, task.begin[best_count].centroid[best_axis], best_count};
+    }
+
+    /// items[i] = old items[sorted[i]] for i < n <= 32, in place, cycle by cycle.
+    template <class T>
+    static void permute(PrimitiveRef<T>* items, const std::uint32_t* sorted, std::size_t n) {
+        std::uint32_t done = 0;
+        for (std::uint32_t start = 0; start < n; ++start) {
+            if ((done >> start & 1) || sorted[start] == start) continue;
+            const PrimitiveRef<T> carried = items[start];
+            std::uint32_t i = start;
+            for (;;) {
+                done |= std::uint32_t(1) << i;
+                const std::uint32_t from = sorted[i];
+                if (from == start) break;
+                items[i] = items[from];
+                i = from;
+            }
+            items[i] = carried;
+        }
+    }
+
+    /// sorted[r] = index of the item of rank r by (centroid[axis], index), for n <= Capacity.
+    /// For float the key and the index fit one 64-bit word, so a rank is one count of smaller
+    /// words, and all ranks are counted at once in fixed-length loops (padded with the
+    /// largest word) that g++ vectorises.
+    template <std::size_t Capacity, class T>
+    static void rank_sort(const PrimitiveRef<T>* refs, std::size_t n, int axis, std::uint32_t* sorted) {
+        if constexpr (sizeof(T) == 4) {
+            std::uint64_t words[Capacity];
+            for (std::size_t i = 0; i < Capacity; ++i)
+                words[i] = i < n ? std::uint64_t(sortable_bits(refs[i].centroid[axis])) << 32 | i : ~std::uint64_t(0);
+            std::uint64_t ranks[Capacity] = {};
+            for (std::size_t j = 0; j < n; ++j)  // the inner loop is a vector compare and add
+                for (std::size_t i = 0; i < Capacity; ++i) ranks[i] += words[j] < words[i];
+            for (std::size_t i = 0; i < n; ++i) sorted[ranks[i]] = std::uint32_t(i);
+        } else {
+            Keyed<T> items[Capacity];
+            for (std::size_t i = 0; i < n; ++i) {  // insertion sort; equal keys keep index order
+                const Keyed<T> item{sortable_bits(refs[i].centroid[axis]), std::uint32_t(i)};
+                std::size_t j = i;
+                for (; j > 0 && item.key < items[j - 1].key; --j) items[j] = items[j - 1];
+                items[j] = item;
+            }
+            for (std::size_t i = 0; i < n; ++i) sorted[i] = items[i].position;
+        }
+    }
+
     template <class T>
     using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
 

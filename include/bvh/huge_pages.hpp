@@ -1,0 +1,52 @@
+#pragma once
+/// \file huge_pages.hpp
+/// Asks the kernel to back large, not yet touched build buffers with huge pages. On the
+/// project's VM the first touch of a 4 KiB page costs about 10 us: 128 MB of fresh memory
+/// took 330 ms to fill with 4 KiB pages and 15 ms with 2 MiB ones, and a 1M-triangle build
+/// touches that much. A hint only: without Linux (or when the kernel declines) nothing changes.
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
+namespace bvh::detail {
+
+/// Advises huge pages for the 2 MiB-aligned pages lying wholly inside [data, data + bytes)
+/// (from 4 MB); with `populate`, also faults the whole range in with one call
+/// (MADV_POPULATE_WRITE, Linux 5.14) from 64 KB: for buffers that will be filled completely,
+/// that is cheaper than a trap per page (40 MB: 9 -> 6 ms; 4 KiB pages: ~30 % less).
+inline void advise_huge_pages(void* data, std::size_t bytes, bool populate = false) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    constexpr std::uintptr_t huge = std::uintptr_t(1) << 21, small = std::uintptr_t(1) << 12;
+    if (bytes < 16 * small) return;  // a few faults at most
+    const auto first = reinterpret_cast<std::uintptr_t>(data);
+    const std::uintptr_t begin = (first + huge - 1) & ~(huge - 1), end = (first + bytes) & ~(huge - 1);
+    if (bytes >= 2 * huge && begin < end) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_HUGEPAGE);
+#if defined(MADV_POPULATE_WRITE)
+    // Only the pages wholly inside the buffer: the allocator may use the partial ones.
+    const std::uintptr_t page_begin = (first + small - 1) & ~(small - 1), page_end = (first + bytes) & ~(small - 1);
+    if (populate && page_begin < page_end)
+        madvise(reinterpret_cast<void*>(page_begin), page_end - page_begin, MADV_POPULATE_WRITE);  // a hint too
+#else
+    (void)populate;
+#endif
+#else
+    (void)data;
+    (void)bytes;
+    (void)populate;
+#endif
+}
+
+/// v.reserve(count), with huge pages advised for the new storage (call before touching it);
+/// `populate` when all of it will be written (not for a reserve that only estimates).
+template <class T, class Allocator>
+void reserve_huge(std::vector<T, Allocator>& v, std::size_t count, bool populate = false) {
+    v.reserve(count);
+    advise_huge_pages(v.data(), v.capacity() * sizeof(T), populate);
+}
+
+}  // namespace bvh::detail
