@@ -16,12 +16,12 @@ namespace bench {
 
 namespace {
 
+// The all-cores device exists only inside the all-cores build benchmark: while one is alive,
+// Embree (TBB) runs the "threads=1" device's builds on every core too (soup1M: 578 ms wall and
+// 577 ms CPU alone, 304 ms wall and 547 ms CPU with an all-cores device alive), and the
+// benchmark thread's CPU time then understated Embree's one-thread build by half.
 EmbreeDevice& single_thread_device() {
     static EmbreeDevice device("threads=1");
-    return device;
-}
-EmbreeDevice& all_cores_device() {
-    static EmbreeDevice device(nullptr);
     return device;
 }
 
@@ -29,13 +29,13 @@ RTCBuildQuality quality_of(const std::string& name) {
     return name == "high" ? RTC_BUILD_QUALITY_HIGH : name == "low" ? RTC_BUILD_QUALITY_LOW : RTC_BUILD_QUALITY_MEDIUM;
 }
 
-/// The Embree scene under test (built on the all-cores device), one at a time.
+/// The Embree scene under test, one at a time (built on one thread; traced from any).
 const EmbreeScene& cached_embree(const std::string& key, const Scene& s, RTCBuildQuality quality) {
     static std::string current_key;
     static std::unique_ptr<EmbreeScene> current;
     if (!current || current_key != key) {
         current.reset();
-        current = std::make_unique<EmbreeScene>(all_cores_device(), s.triangles, quality);
+        current = std::make_unique<EmbreeScene>(single_thread_device(), s.triangles, quality);
         current->commit();
         current_key = key;
     }
@@ -54,7 +54,9 @@ void register_embree(const std::string& scene_name, const std::string& quality_n
     const auto build = [scene_name, quality](bool one_thread) {
         return [scene_name, quality, one_thread](benchmark::State& state) {
             Scene& s = scene(scene_name);
-            EmbreeDevice& device = one_thread ? single_thread_device() : all_cores_device();
+            std::optional<EmbreeDevice> all_cores;
+            if (!one_thread) all_cores.emplace(nullptr);
+            EmbreeDevice& device = one_thread ? single_thread_device() : *all_cores;
             std::unique_ptr<EmbreeScene> embree;
             std::int64_t bytes = 0;
             for (auto _ : state) {
