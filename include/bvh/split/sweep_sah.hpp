@@ -14,6 +14,7 @@
 #include <optional>
 #include <vector>
 
+#include "bvh/config.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/sah.hpp"
 #include "bvh/split/split.hpp"
@@ -33,42 +34,53 @@ struct SweepSahSplit {
         thread_local std::vector<double> right_weighted;
         right_weighted.resize(n);
         const PrimitiveRef<T>* refs = task.begin;
-        // The cost grows with the weighted child area: compare that, and divide once.
-        double best_weighted = std::numeric_limits<double>::infinity();
-        int best_axis = -1;
-        std::size_t best_count = 0;
+        Best best;
         for (int axis = 0; axis < 3; ++axis) {
             if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
             std::vector<Keyed<T>>& sorted = order[axis];
             sorted.resize(n);
             for (std::size_t i = 0; i < n; ++i) sorted[i] = {sortable_bits(refs[i].centroid[axis]), std::uint32_t(i)};
             radix_sort(sorted, scratch);
-            LaneBox<T> right;
-            for (std::size_t i = n - 1; i > 0; --i) {
-                right.extend(LaneBox<T>(refs[sorted[i].position].bounds));
-                right_weighted[i] = sah.half_area(right) * double(n - i);
-            }
-            LaneBox<T> left;
-            for (std::size_t i = 1; i < n; ++i) {
-                left.extend(LaneBox<T>(refs[sorted[i - 1].position].bounds));
-                const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
-                if (weighted < best_weighted) {
-                    best_weighted = weighted;
-                    best_axis = axis;
-                    best_count = i;
-                }
-            }
+            sweep_axis(sah, n, axis, [&](std::size_t i) -> const Aabb<T>& { return refs[sorted[i].position].bounds; },
+                       right_weighted.data(), best);
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
+        if (best.axis < 0 || sah.prefers_leaf(task, sah.split_cost(best.weighted))) return std::nullopt;
         // Reorder the references into the best axis' order.
         thread_local std::vector<PrimitiveRef<T>> copy;
         copy.assign(task.begin, task.end);
-        const std::vector<Keyed<T>>& sorted = order[best_axis];
+        const std::vector<Keyed<T>>& sorted = order[best.axis];
         for (std::size_t i = 0; i < n; ++i) task.begin[i] = copy[sorted[i].position];
-        return Split<T>{best_axis, task.begin[best_count].centroid[best_axis], best_count};
+        return Split<T>{best.axis, task.begin[best.count].centroid[best.axis], best.count};
     }
 
 private:
+    /// The best cut so far. The cost grows with the weighted child area: compare that, and
+    /// divide once.
+    struct Best {
+        double weighted = std::numeric_limits<double>::infinity();
+        int axis = -1;
+        std::size_t count = 0;  ///< primitives left of the cut
+    };
+
+    /// Every cut between neighbours of the n primitives of one axis in sorted order
+    /// (`bounds_at(i)`: the box of the i-th), kept in `best` when strictly lower (the first
+    /// cut wins ties, across axes too). `right_weighted` has room for n values.
+    template <class T, class BoundsAt>
+    static BVH_ALWAYS_INLINE void sweep_axis(const SahNode<T>& sah, std::size_t n, int axis, BoundsAt&& bounds_at,
+                                             double* right_weighted, Best& best) {
+        LaneBox<T> right;
+        for (std::size_t i = n - 1; i > 0; --i) {
+            right.extend(LaneBox<T>(bounds_at(i)));
+            right_weighted[i] = sah.half_area(right) * double(n - i);
+        }
+        LaneBox<T> left;
+        for (std::size_t i = 1; i < n; ++i) {
+            left.extend(LaneBox<T>(bounds_at(i - 1)));
+            const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
+            if (weighted < best.weighted) best = {weighted, axis, i};
+        }
+    }
+
     /// Nodes up to this size are split with arrays on the stack: the binned SAH hands every
     /// node of <= Bins primitives here, and the vectors and sorts of the general path were a
     /// fifth of its build time (perf, 1M soup).
@@ -91,33 +103,17 @@ private:
         const PrimitiveRef<T>* refs = task.begin;
         std::uint32_t order[3][Capacity];
         double right_weighted[Capacity];
-        // The cost grows with the weighted child area: compare that, and divide once.
-        double best_weighted = std::numeric_limits<double>::infinity();
-        int best_axis = -1;
-        std::size_t best_count = 0;
+        Best best;
         for (int axis = 0; axis < 3; ++axis) {
             if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
             std::uint32_t* sorted = order[axis];
             rank_sort<Capacity>(refs, n, axis, sorted);
-            LaneBox<T> right;
-            for (std::size_t i = n - 1; i > 0; --i) {
-                right.extend(LaneBox<T>(refs[sorted[i]].bounds));
-                right_weighted[i] = sah.half_area(right) * double(n - i);
-            }
-            LaneBox<T> left;
-            for (std::size_t i = 1; i < n; ++i) {
-                left.extend(LaneBox<T>(refs[sorted[i - 1]].bounds));
-                const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
-                if (weighted < best_weighted) {
-                    best_weighted = weighted;
-                    best_axis = axis;
-                    best_count = i;
-                }
-            }
+            sweep_axis(sah, n, axis, [&](std::size_t i) -> const Aabb<T>& { return refs[sorted[i]].bounds; },
+                       right_weighted, best);
         }
-        if (best_axis < 0 || sah.prefers_leaf(task, sah.split_cost(best_weighted))) return std::nullopt;
-        permute(task.begin, order[best_axis], n);
-        return Split<T>{best_axis, task.begin[best_count].centroid[best_axis], best_count};
+        if (best.axis < 0 || sah.prefers_leaf(task, sah.split_cost(best.weighted))) return std::nullopt;
+        permute(task.begin, order[best.axis], n);
+        return Split<T>{best.axis, task.begin[best.count].centroid[best.axis], best.count};
     }
 
     /// items[i] = old items[sorted[i]] for i < n <= 32, in place, cycle by cycle.
