@@ -23,7 +23,7 @@ struct Stats {
     /// SAH cost: sum over inner nodes of traversal_cost * area(node) / area(root) plus sum
     /// over leaves of intersection_cost * count * area(leaf) / area(root).
     double sah_cost = 0;
-    std::size_t memory_bytes = 0;  ///< nodes + primitives + index map, as allocated
+    std::size_t memory_bytes = 0;  ///< nodes, traversal node pairs, primitives, index map, as allocated
 };
 
 inline std::ostream& operator<<(std::ostream& out, const Stats& s) {
