@@ -17,9 +17,9 @@ namespace bench {
 namespace {
 
 // The all-cores device exists only inside the all-cores build benchmark: while one is alive,
-// Embree (TBB) runs the "threads=1" device's builds on every core too (soup1M: 578 ms wall and
-// 577 ms CPU alone, 304 ms wall and 547 ms CPU with an all-cores device alive), and the
-// benchmark thread's CPU time then understated Embree's one-thread build by half.
+// Embree (TBB) runs the "threads=1" device's builds on every core too, and the benchmark
+// thread's CPU time then counted about half the work (soup1M, quick run: 321 ms with both
+// devices alive, 463 ms in bench/results/ since).
 EmbreeDevice& single_thread_device() {
     static EmbreeDevice device("threads=1");
     return device;
