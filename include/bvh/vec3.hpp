@@ -5,7 +5,9 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include <glm/common.hpp>
 #include <glm/vec3.hpp>
@@ -41,6 +43,18 @@ constexpr T gamma_bound(int n) {
 template <class T>
 inline bool is_finite(const Vec3<T>& v) {
     return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
+/// Component k (0, 1, 2) of v as one indexed load. glm's operator[] is a switch on k, which
+/// cost the per-triangle test a tenth of its instructions in branches. Copying the bytes of
+/// the trivially copyable vector keeps the access well defined.
+template <class T>
+inline T component(const Vec3<T>& v, int k) {
+    static_assert(sizeof(Vec3<T>) == 3 * sizeof(T) && std::is_trivially_copyable_v<Vec3<T>>,
+                  "Vec3 must store x, y, z contiguously");
+    T value;
+    std::memcpy(&value, reinterpret_cast<const unsigned char*>(&v) + std::size_t(k) * sizeof(T), sizeof(T));
+    return value;
 }
 
 /// Index (0, 1, 2) of the largest component; the first one on ties.

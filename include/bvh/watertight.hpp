@@ -55,11 +55,11 @@ struct WatertightRay {
     BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
         using W = double;  // wide type; for T = double it is T itself
         // Indexed loads straight from the vertices: a Vec3 temporary indexed by kx spilled to
-        // the stack. Same operations, same values.
-        const T akz = p0[kz] - origin_z, bkz = p1[kz] - origin_z, ckz = p2[kz] - origin_z;
-        const T ax = (p0[kx] - origin_x) - shear_x * akz, ay = (p0[ky] - origin_y) - shear_y * akz;
-        const T bx = (p1[kx] - origin_x) - shear_x * bkz, by = (p1[ky] - origin_y) - shear_y * bkz;
-        const T cx = (p2[kx] - origin_x) - shear_x * ckz, cy = (p2[ky] - origin_y) - shear_y * ckz;
+        // the stack, and glm's operator[] branches. Same operations, same values.
+        const T akz = component(p0, kz) - origin_z, bkz = component(p1, kz) - origin_z, ckz = component(p2, kz) - origin_z;
+        const T ax = (component(p0, kx) - origin_x) - shear_x * akz, ay = (component(p0, ky) - origin_y) - shear_y * akz;
+        const T bx = (component(p1, kx) - origin_x) - shear_x * bkz, by = (component(p1, ky) - origin_y) - shear_y * bkz;
+        const T cx = (component(p2, kx) - origin_x) - shear_x * ckz, cy = (component(p2, ky) - origin_y) - shear_y * ckz;
         const W u = W(cx) * W(by) - W(cy) * W(bx);
         const W v = W(ax) * W(cy) - W(ay) * W(cx);
         const W w = W(bx) * W(ay) - W(by) * W(ax);
