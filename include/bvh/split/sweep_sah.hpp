@@ -39,8 +39,13 @@ struct SweepSahSplit {
             if (!(task.centroid_bounds.extent()[axis] > 0)) continue;
             std::vector<Keyed<T>>& sorted = order[axis];
             sorted.resize(n);
-            for (std::size_t i = 0; i < n; ++i) sorted[i] = {sortable_bits(refs[i].centroid[axis]), std::uint32_t(i)};
-            radix_sort(sorted, scratch);
+            bool in_order = true;
+            for (std::size_t i = 0; i < n; ++i) {
+                sorted[i] = {sortable_bits(refs[i].centroid[axis]), std::uint32_t(i)};
+                in_order &= i == 0 || sorted[i - 1].key <= sorted[i].key;
+            }
+            // A child comes in its parent's order along the parent's axis: already sorted.
+            if (!in_order) radix_sort(sorted, scratch);
             sweep_axis(sah, n, axis, [&](std::size_t i) -> const Aabb<T>& { return refs[sorted[i].position].bounds; },
                        right_weighted.data(), best);
         }
@@ -141,6 +146,12 @@ private:
     /// largest word) that g++ vectorises.
     template <std::size_t Capacity, class T>
     static void rank_sort(const PrimitiveRef<T>* refs, std::size_t n, int axis, std::uint32_t* sorted) {
+        std::size_t i = 1;  // a child comes in its parent's order along the parent's axis
+        while (i < n && sortable_bits(refs[i - 1].centroid[axis]) <= sortable_bits(refs[i].centroid[axis])) ++i;
+        if (i >= n) {
+            for (std::size_t k = 0; k < n; ++k) sorted[k] = std::uint32_t(k);
+            return;
+        }
         if constexpr (sizeof(T) == 4) {
             std::uint64_t words[Capacity];
             for (std::size_t i = 0; i < Capacity; ++i)
