@@ -123,8 +123,13 @@ public:
     template <class NodeVisitor>
     void traverse_nodes(NodeVisitor& visitor) const {
         if (nodes_.empty()) return;
-        Scalar key{};
-        if (!visitor.enter(nodes_[0].bounds, key)) return;
+        if constexpr (has_enter_pair<NodeVisitor>::value) {
+            Scalar keys[2];  // the root is lane 0 of its own pair: no second box test to prepare
+            if (!(visitor.enter_pair(root_pair_, keys) & 1u)) return;
+        } else {
+            Scalar key{};
+            if (!visitor.enter(nodes_[0].bounds, key)) return;
+        }
         struct Pending {
             ChildRef child;
             Scalar key;
@@ -174,33 +179,7 @@ public:
     /// stop. An invalid ray (see is_valid) visits nothing.
     template <class Visitor>
     void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
-        if (!is_valid(ray)) return;
-        struct RayWalk {
-            Ray<Scalar> ray;
-            BoxRay<Scalar> box_ray;
-            PairRay<Scalar> pair_ray;
-            Visitor& user;
-            bool enter(const Aabb<Scalar>& box, Scalar& entry) const { return box_ray.intersect(box, entry); }
-            unsigned enter_pair(const NodePair<Scalar>& pair, Scalar entry[2]) const {
-                return pair_ray.intersect(pair, entry);
-            }
-            // Pending nodes beyond this are skipped. Padded like the box test: a node whose
-            // rounded entry exceeds tmax by less than the pad may still hold a primitive at
-            // exactly t = tmax. Updated in leaf(), the only place tmax changes.
-            Scalar cut;
-            Scalar cutoff() const { return cut; }
-            bool leaf(const Primitive& primitive, std::uint32_t id) {
-                const Scalar before = ray.tmax;
-                const bool stop = user(primitive, id, ray);
-                if (ray.tmax != before) {  // most tests miss: skip re-preparing the box tests
-                    box_ray.tmax = ray.tmax;
-                    pair_ray.set_tmax(ray.tmax);
-                    cut = BoxRay<Scalar>::padded_far(ray.tmax);
-                }
-                return stop;
-            }
-        } walk{ray, BoxRay<Scalar>(ray), PairRay<Scalar>(ray), visitor, BoxRay<Scalar>::padded_far(ray.tmax)};
-        traverse_nodes(walk);
+        if (is_valid(ray)) traverse_valid(ray, visitor);
     }
 
     /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
@@ -290,12 +269,42 @@ private:
             return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
         };
         root_ = ref(nodes_[0]);
+        root_pair_.set(0, nodes_[0].bounds, root_);
+        root_pair_.set(1, nodes_[0].bounds, root_);
         detail::reserve_huge(pairs_, (nodes_.size() - 1) / 2, true);
         pairs_.resize((nodes_.size() - 1) / 2);
         detail::for_each_chunk(pairs_.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k)
                 for (int c = 0; c < 2; ++c) pairs_[k].set(c, nodes_[2 * k + 1 + c].bounds, ref(nodes_[2 * k + 1 + c]));
         });
+    }
+
+    /// traverse() for a ray known to be valid.
+    template <class Visitor>
+    void traverse_valid(const Ray<Scalar>& ray, Visitor&& visitor) const {
+        struct RayWalk {
+            Ray<Scalar> ray;
+            PairRay<Scalar> pair_ray;
+            Visitor& user;
+            unsigned enter_pair(const NodePair<Scalar>& pair, Scalar entry[2]) const {
+                return pair_ray.intersect(pair, entry);
+            }
+            // Pending nodes beyond this are skipped. Padded like the box test: a node whose
+            // rounded entry exceeds tmax by less than the pad may still hold a primitive at
+            // exactly t = tmax. Updated in leaf(), the only place tmax changes.
+            Scalar cut;
+            Scalar cutoff() const { return cut; }
+            bool leaf(const Primitive& primitive, std::uint32_t id) {
+                const Scalar before = ray.tmax;
+                const bool stop = user(primitive, id, ray);
+                if (ray.tmax != before) {  // most tests miss: skip re-preparing the box tests
+                    pair_ray.set_tmax(ray.tmax);
+                    cut = BoxRay<Scalar>::padded_far(ray.tmax);
+                }
+                return stop;
+            }
+        } walk{ray, PairRay<Scalar>(ray), visitor, BoxRay<Scalar>::padded_far(ray.tmax)};
+        traverse_nodes(walk);
     }
 
     /// Runs `test(prepared, primitive, id, ray)` over the traversal, with the ray set up once
@@ -308,12 +317,12 @@ private:
         if (!is_valid(ray)) return;
         if constexpr (has_prepared_intersect_v<Primitive>) {
             WatertightRay<Scalar> prepared(ray);
-            traverse(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
+            traverse_valid(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
                 prepared.tmax = r.tmax;
                 return test(prepared, primitive, id, r);
             });
         } else {
-            traverse(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
+            traverse_valid(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
                 return test(r, primitive, id, r);
             });
         }
@@ -322,6 +331,7 @@ private:
     std::vector<Node> nodes_;
     std::vector<NodePair<Scalar>> pairs_;  ///< what traversal reads; nodes_ is the public view
     ChildRef root_;
+    NodePair<Scalar> root_pair_{};  ///< the root's box in both lanes, for visitors that test pairs
     std::vector<Primitive> primitives_;
     std::vector<std::uint32_t> original_index_;
     BuildOptions options_;
