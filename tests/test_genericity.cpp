@@ -137,6 +137,60 @@ TEST_CASE("a point primitive without intersect() builds and answers region queri
     CHECK(wrong == 0);
 }
 
+/// A point that owns heap memory: a primitive moved twice, or lost, shows as a wrong or
+/// empty payload. `Padding` bytes make a few thousand of them exceed the size up to which
+/// the tree sorts its input into leaf order in place, so both ways are tested.
+template <std::size_t Padding>
+struct OwningPoint {
+    using Scalar = float;
+    bvh::Vec3<float> position;
+    std::vector<std::uint32_t> payload;
+    char padding[Padding] = {};
+    bvh::Aabb<float> bounds() const { return bvh::Aabb<float>::of_point(position); }
+    bvh::Vec3<float> centroid() const { return position; }
+};
+
+/// Neither default-constructible nor assignable: the tree can only move-construct it.
+struct ConstPoint {
+    using Scalar = float;
+    const bvh::Vec3<float> position;
+    const std::vector<std::uint32_t> payload;
+    bvh::Aabb<float> bounds() const { return bvh::Aabb<float>::of_point(position); }
+    bvh::Vec3<float> centroid() const { return position; }
+};
+
+template <class Point>
+void check_leaf_order_keeps_every_primitive(std::size_t count) {
+    bvh_support::Random random(31);
+    std::vector<Point> points;
+    points.reserve(count);
+    for (std::uint32_t i = 0; i < count; ++i) {
+        const bvh::Vec3<float> p(float(random.uniform(-1, 1)), float(random.uniform(-1, 1)), float(random.uniform(-1, 1)));
+        points.push_back(Point{p, std::vector<std::uint32_t>{i, ~i}});
+    }
+    const bvh::Bvh<Point, bvh::BinnedSahSplit<>, 4> tree(std::move(points));
+    REQUIRE(tree.size() == count);
+    std::vector<bool> seen(count);
+    std::size_t wrong = 0, repeated = 0;
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+        const std::uint32_t id = tree.original_index(i);
+        if (id >= count || seen[id]) {
+            ++repeated;
+            continue;
+        }
+        seen[id] = true;
+        wrong += tree.primitives()[i].payload != std::vector<std::uint32_t>{id, ~id};
+    }
+    CHECK(repeated == 0);
+    CHECK(wrong == 0);
+}
+
+TEST_CASE("leaf order keeps every primitive, in place, by gather and by move-construction", "[genericity]") {
+    check_leaf_order_keeps_every_primitive<OwningPoint<1>>(5000);     // in place
+    check_leaf_order_keeps_every_primitive<OwningPoint<4096>>(2500);  // 10 MB: gathered
+    check_leaf_order_keeps_every_primitive<ConstPoint>(3000);
+}
+
 TEMPLATE_TEST_CASE("a user-written split policy of a few lines", "[genericity][policy]", float, double) {
     const auto& scene = test::generated_scene<TestType>("sphere");
     const bvh::Bvh<bvh::Triangle<TestType>, AlternatingAxisSplit, 4> tree(scene.triangles);

@@ -37,7 +37,7 @@ public:
     using Node = BvhNode<T>;
 
     /// Reorders `refs` into leaf order and returns the nodes, root first.
-    static std::vector<Node> build(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy) {
+    static std::vector<Node> build(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy) {
         if (refs.empty()) return {};
         Builder builder(refs, options, policy);
         const std::size_t threads = resolve_threads(options.threads);
@@ -48,11 +48,9 @@ public:
         reserve_huge(nodes, expected_nodes(refs.size()));
         nodes.emplace_back();
         builder.build_node(nodes, 0, 0, refs.size(), 0, root);
-        // An exact copy, also on huge pages (the caller's shrink_to_fit then has nothing to do).
-        std::vector<Node> exact;
-        reserve_huge(exact, nodes.size(), true);
-        exact.insert(exact.end(), nodes.begin(), nodes.end());
-        return exact;
+        // Not copied to an exact fit: a copy cost a cold bunny build 390 page faults, while the
+        // reserve's untouched tail occupies address space only.
+        return nodes;
     }
 
 private:
@@ -62,7 +60,7 @@ private:
         return std::min(2 * count - 1, 4 * (count / MaxLeafSize) + 1);
     }
 
-    Builder(std::vector<Ref>& refs, const BuildOptions& options, const Policy& policy)
+    Builder(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy)
         : refs_(refs), options_(options), policy_(policy) {
         // The invariant depth + levels_to_leaves(count) <= max_depth holds at the root and is
         // kept by every split, so no leaf is deeper than max_depth (<= 64, the traversal stack).
@@ -139,7 +137,8 @@ private:
 
     /// Builds the subtree of refs_[begin, end), whose boxes are `boxes`, into nodes[node],
     /// depth first: a node's two children are appended, then the left subtree, then the right.
-    void build_node(std::vector<Node>& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
+    template <class Nodes>
+    void build_node(Nodes& nodes, std::uint32_t node, std::size_t begin, std::size_t end,
                     std::size_t depth, const ChildBounds<T>& boxes) {
         nodes[node].bounds = boxes.bounds;
         const Decision decision = decide(begin, end, depth, boxes);
@@ -250,8 +249,8 @@ private:
             end = top_[task.top].end;
         }
         if (end - begin < cut_) {
-            std::vector<Node>& arena = arenas_[worker];
-            if (arena.capacity() == 0) reserve_huge(arena, expected_nodes(refs_.size()));
+            HugePageVector<Node>& arena = arenas_[worker];
+            if (arena.capacity() == 0) arena.reserve(expected_nodes(refs_.size()));
             const std::size_t offset = arena.size();
             arena.emplace_back();
             build_node(arena, std::uint32_t(offset), begin, end, task.depth, task.boxes);
@@ -355,7 +354,7 @@ private:
         return (end - begin) / 2;
     }
 
-    std::vector<Ref>& refs_;
+    HugePageVector<Ref>& refs_;
     const BuildOptions& options_;
     const Policy& policy_;
     std::size_t max_depth_ = 64;
@@ -365,7 +364,7 @@ private:
     std::vector<Task> pending_;
     std::size_t busy_ = 0;
     bool failed_ = false;
-    std::vector<std::vector<Node>> arenas_;
+    std::vector<HugePageVector<Node>> arenas_;  ///< per worker; private, so on huge pages
     std::mutex mutex_;
     std::condition_variable wake_;
 };

@@ -7,6 +7,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <new>
 #include <vector>
 
 #if defined(__linux__)
@@ -40,6 +41,53 @@ inline void advise_huge_pages(void* data, std::size_t bytes, bool populate = fal
     (void)populate;
 #endif
 }
+
+/// The allocator of the tree's private buffers (build references, traversal node pairs). From
+/// 1 MiB a buffer starts on a 2 MiB boundary and spans whole 2 MiB pages, advised as huge
+/// pages, so its first touch costs a fault per 2 MiB instead of one per 4 KiB: a cold bunny
+/// build (69k triangles) faulted 680 times for its references alone. The rounding is counted
+/// by allocated_bytes().
+template <class T>
+struct HugePageAllocator {
+    using value_type = T;
+    static constexpr std::size_t huge_page = std::size_t(1) << 21;
+    static constexpr std::size_t threshold = std::size_t(1) << 20;
+
+    HugePageAllocator() = default;
+    template <class U>
+    HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
+
+    /// Bytes that `count` elements really occupy.
+    static std::size_t allocated_bytes(std::size_t count) {
+        const std::size_t bytes = count * sizeof(T);
+        return bytes < threshold ? bytes : (bytes + huge_page - 1) & ~(huge_page - 1);
+    }
+
+    T* allocate(std::size_t count) {
+        if (count > std::size_t(-1) / sizeof(T) / 2) throw std::bad_array_new_length();
+        const std::size_t bytes = allocated_bytes(count);
+        if (count * sizeof(T) < threshold) return static_cast<T*>(::operator new(bytes, std::align_val_t(alignof(T))));
+        void* data = ::operator new(bytes, std::align_val_t(huge_page));
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+        madvise(data, bytes, MADV_HUGEPAGE);  // a hint: refused, it changes nothing
+#endif
+        return static_cast<T*>(data);
+    }
+
+    void deallocate(T* data, std::size_t count) noexcept {
+        if (count * sizeof(T) < threshold)
+            ::operator delete(data, std::align_val_t(alignof(T)));
+        else
+            ::operator delete(data, std::align_val_t(huge_page));
+    }
+
+    friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
+    friend bool operator!=(const HugePageAllocator&, const HugePageAllocator&) { return false; }
+};
+
+/// A vector on HugePageAllocator.
+template <class T>
+using HugePageVector = std::vector<T, HugePageAllocator<T>>;
 
 /// v.reserve(count), with huge pages advised for the new storage (call before touching it);
 /// `populate` when all of it will be written (not for a reserve that only estimates).

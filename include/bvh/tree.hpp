@@ -46,6 +46,8 @@ public:
     static constexpr std::size_t max_leaf_triangles = MaxLeafTriangles;  ///< MAX_LEAF_TRIANGLES
     /// Entries of the traversal stack: one per level, and no leaf is deeper than 64.
     static constexpr std::size_t stack_size = 64;
+    /// Inputs up to this size are put into leaf order in place (to_leaf_order).
+    static constexpr std::size_t in_place_bytes = std::size_t(8) << 20;
     /// Loops over fewer items than this (validation, leaf-order gather) stay on one thread.
     static constexpr std::size_t parallel_items = 1 << 16;
 
@@ -61,9 +63,7 @@ public:
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
                                         std::to_string(primitives.size()) + ")");
         const std::size_t threads = detail::resolve_threads(options.threads);
-        std::vector<PrimitiveRef<Scalar>> refs;
-        detail::reserve_huge(refs, primitives.size(), true);
-        refs.resize(primitives.size());
+        detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
         detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
@@ -78,25 +78,30 @@ public:
             }
         });
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
-        nodes_.shrink_to_fit();
         make_pairs(threads);
         detail::reserve_huge(original_index_, refs.size(), true);
         original_index_.resize(refs.size());
+        detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) original_index_[i] = refs[i].index;
+        });
+        // In place while the input fits a cache (see to_leaf_order); beyond that a cycle is a
+        // chain of dependent cache misses (1M triangles: 385 -> 512 ms), and a gather into
+        // new storage, whose reads are independent and split across threads, is faster.
+        if constexpr (std::is_move_assignable_v<Primitive>) {
+            if (refs.size() * sizeof(Primitive) <= in_place_bytes) {
+                to_leaf_order(primitives, refs);
+                primitives_ = std::move(primitives);
+                return;
+            }
+        }
         detail::reserve_huge(primitives_, refs.size(), true);
         if constexpr (std::is_default_constructible_v<Primitive>) {
-            // Gathering primitives into leaf order is a random read of the whole input.
             primitives_.resize(refs.size());
             detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-                for (std::size_t i = begin; i < end; ++i) {
-                    primitives_[i] = std::move(primitives[refs[i].index]);
-                    original_index_[i] = refs[i].index;
-                }
+                for (std::size_t i = begin; i < end; ++i) primitives_[i] = std::move(primitives[refs[i].index]);
             });
         } else {
-            for (std::size_t i = 0; i < refs.size(); ++i) {
-                primitives_.push_back(std::move(primitives[refs[i].index]));
-                original_index_[i] = refs[i].index;
-            }
+            for (const auto& ref : refs) primitives_.push_back(std::move(primitives[ref.index]));
         }
     }
 
@@ -235,7 +240,8 @@ public:
     /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) and memory.
     Stats stats() const {
         Stats s = compute_stats(nodes_, options_);
-        s.memory_bytes = nodes_.capacity() * sizeof(Node) + pairs_.capacity() * sizeof(NodePair<Scalar>) +
+        s.memory_bytes = nodes_.capacity() * sizeof(Node) +
+                         detail::HugePageAllocator<NodePair<Scalar>>::allocated_bytes(pairs_.capacity()) +
                          primitives_.capacity() * sizeof(Primitive) + original_index_.capacity() * sizeof(std::uint32_t);
         return s;
     }
@@ -261,6 +267,28 @@ private:
         }
     }
 
+    /// Moves primitives[original_index_[i]] to slot i for every i, in place: the input vector
+    /// becomes the leaf-order storage, and a build touches no fresh memory for it (a cold
+    /// bunny build faulted 610 times for a second copy). Each cycle of the permutation is
+    /// followed once, through the compact original_index_ (the next slot is a load that hits
+    /// the cache); refs[i].index = i marks slot i as placed.
+    template <class Refs>
+    void to_leaf_order(std::vector<Primitive>& primitives, Refs& refs) const {
+        for (std::uint32_t start = 0; start < refs.size(); ++start) {
+            if (refs[start].index == start) continue;
+            Primitive carried = std::move(primitives[start]);
+            std::uint32_t slot = start;
+            for (;;) {
+                refs[slot].index = slot;
+                const std::uint32_t from = original_index_[slot];
+                if (from == start) break;
+                primitives[slot] = std::move(primitives[from]);
+                slot = from;
+            }
+            primitives[slot] = std::move(carried);
+        }
+    }
+
     /// The traversal layout (node_pair.hpp) from nodes_: the children of nodes_ pair k are
     /// nodes_[2k + 1] and nodes_[2k + 2], so the pairs keep the nodes' depth-first order.
     void make_pairs(std::size_t threads) {
@@ -271,7 +299,6 @@ private:
         root_ = ref(nodes_[0]);
         root_pair_.set(0, nodes_[0].bounds, root_);
         root_pair_.set(1, nodes_[0].bounds, root_);
-        detail::reserve_huge(pairs_, (nodes_.size() - 1) / 2, true);
         pairs_.resize((nodes_.size() - 1) / 2);
         detail::for_each_chunk(pairs_.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k)
@@ -329,7 +356,7 @@ private:
     }
 
     std::vector<Node> nodes_;
-    std::vector<NodePair<Scalar>> pairs_;  ///< what traversal reads; nodes_ is the public view
+    detail::HugePageVector<NodePair<Scalar>> pairs_;  ///< what traversal reads; nodes_ is the public view
     ChildRef root_;
     NodePair<Scalar> root_pair_{};  ///< the root's box in both lanes, for visitors that test pairs
     std::vector<Primitive> primitives_;
