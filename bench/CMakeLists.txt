@@ -20,6 +20,13 @@ endif()
 string(STRIP "${CMAKE_CXX_COMPILER_ID} ${CMAKE_CXX_COMPILER_VERSION} ${bvh_bench_flags}" bvh_bench_flags)
 target_compile_definitions(bvh_bench PRIVATE BVH_BENCH_FLAGS="${bvh_bench_flags}")
 
+# The first builds of a fresh process and their page faults (see cold_build.cpp).
+add_executable(bvh_cold_build cold_build.cpp)
+target_link_libraries(bvh_cold_build PRIVATE bvh_support)
+if(BVH_BENCH_NATIVE)
+    target_compile_options(bvh_cold_build PRIVATE -march=native)
+endif()
+
 if(embree_FOUND)
     message(STATUS "bvh_bench: Embree ${embree_VERSION} found, measuring it beside our trees")
     target_link_libraries(bvh_bench PRIVATE embree)

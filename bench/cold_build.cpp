@@ -1,0 +1,69 @@
+// bvh_cold_build: the first builds of a fresh process, with their page faults.
+//
+//   bvh_cold_build <mesh.off | soupN> [threads] [builds]
+//
+// Google Benchmark repeats a build until its time settles, by when the allocator hands back
+// memory the previous build already touched. A program builds its tree once, on memory the
+// kernel has to fault in first; on the project's VM that costs about 10 us per 4 KiB page.
+// This prints, per build, the wall time and the minor page faults it caused.
+
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <bvh/bvh.hpp>
+#include <bvh/io/off.hpp>
+#include <bvh/mesh.hpp>
+#include <bvh_support/scenes.hpp>
+
+namespace {
+
+long minor_faults() {
+    rusage usage{};
+    getrusage(RUSAGE_SELF, &usage);
+    return usage.ru_minflt;
+}
+
+/// "soupN": N random triangles, as the benchmark's soup scenes; else an OFF file.
+std::vector<bvh::Triangle<float>> load_scene(const std::string& name) {
+    if (name.rfind("soup", 0) == 0 && name.size() > 4) {
+        const std::size_t n = std::stoul(name.substr(4));
+        return bvh_support::random_soup<float>(n, 1u, 1.0, 2.0 / std::cbrt(double(n)));
+    }
+    return bvh::triangles(bvh::io::load_off<float>(name));
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: %s <mesh.off | soupN> [threads] [builds]\n", argv[0]);
+        return 2;
+    }
+    const std::vector<bvh::Triangle<float>> triangles = load_scene(argv[1]);
+    bvh::BuildOptions options;
+    options.threads = argc > 2 ? std::stoul(argv[2]) : 1;
+    const int builds = argc > 3 ? std::stoi(argv[3]) : 4;
+    std::printf("%s: %zu triangles, %zu thread(s), default tree (binned SAH 16, leaf 4)\n", argv[1],
+                triangles.size(), options.threads);
+    for (int k = 0; k < builds; ++k) {
+        std::vector<bvh::Triangle<float>> copy = triangles;  // the tree takes its input by value
+        const long faults_before = minor_faults();
+        const auto start = std::chrono::steady_clock::now();
+        const bvh::Bvh<bvh::Triangle<float>> tree(std::move(copy), options);
+        const std::chrono::duration<double, std::milli> elapsed = std::chrono::steady_clock::now() - start;
+        std::printf("build %d: %8.2f ms, %6ld page faults, %zu nodes\n", k + 1, elapsed.count(),
+                    minor_faults() - faults_before, tree.nodes().size());
+    }
+    return 0;
+} catch (const std::exception& error) {
+    std::fprintf(stderr, "bvh_cold_build: %s\n", error.what());
+    return 1;
+}
