@@ -56,13 +56,17 @@ inline benchmark::internal::Benchmark* registered(const std::string& name, unsig
 
 /// Builds a `Tree` over `primitives` once per benchmark iteration on `threads` threads and
 /// returns the last one. Only the construction is timed: copying the input (the constructor
-/// takes it by value) and releasing the previous tree happen with the timer paused.
+/// takes it by value) and releasing the previous tree happen with the timer paused. One
+/// untimed build comes first, as for Embree: whether the first timed build finds its memory
+/// already faulted in depended on which benchmark ran before (bunny midpoint: 8 to 17 ms in
+/// three runs); bvh_cold_build measures fresh-process builds.
 template <class Tree, class Primitive>
 std::optional<Tree> timed_builds(benchmark::State& state, const std::vector<Primitive>& primitives,
                                  unsigned threads) {
     bvh::BuildOptions build_options;
     build_options.threads = threads;
     std::optional<Tree> tree;
+    tree.emplace(primitives, build_options);
     for (auto _ : state) {
         state.PauseTiming();
         tree.reset();

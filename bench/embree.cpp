@@ -57,7 +57,9 @@ void register_embree(const std::string& scene_name, const std::string& quality_n
             std::optional<EmbreeDevice> all_cores;
             if (!one_thread) all_cores.emplace(nullptr);
             EmbreeDevice& device = one_thread ? single_thread_device() : *all_cores;
-            std::unique_ptr<EmbreeScene> embree;
+            // One untimed build first, as for our trees (see timed_builds).
+            auto embree = std::make_unique<EmbreeScene>(device, s.triangles, quality);
+            embree->commit();
             std::int64_t bytes = 0;
             for (auto _ : state) {
                 state.PauseTiming();
