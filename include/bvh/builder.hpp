@@ -18,6 +18,7 @@
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
+#include "bvh/split/block_partition.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/split.hpp"
 
@@ -116,7 +117,7 @@ private:
                     left_count = split->left_count;
                     children = split->children;
                 } else {
-                    left_count = partition(begin, end, *split);
+                    left_count = partition(begin, end, *split, children);
                 }
             }
             if (left_count == 0 || left_count >= count) {
@@ -335,10 +336,17 @@ private:
         return node;
     }
 
-    std::size_t partition(std::size_t begin, std::size_t end, const Split<T>& split) {
-        const auto* middle = std::partition(refs_.data() + begin, refs_.data() + end, [&](const Ref& ref) {
-            return ref.centroid[split.axis] < split.position;
+    /// Partitions by (axis, position) in std::partition's order, gathering both children's
+    /// boxes on the way: the separate pass over each child was a fifth of a midpoint build.
+    std::size_t partition(std::size_t begin, std::size_t end, const Split<T>& split,
+                          std::optional<std::array<ChildBounds<T>, 2>>& children) {
+        SideBounds<T> sides;
+        const int axis = split.axis;
+        const T position = split.position;
+        const auto* middle = block_partition(refs_.data() + begin, refs_.data() + end, sides, [axis, position](const Ref& ref) {
+            return component(ref.centroid, axis) < position;
         });
+        children = std::array<ChildBounds<T>, 2>{sides.child(0), sides.child(1)};
         return std::size_t(middle - (refs_.data() + begin));
     }
 

@@ -19,9 +19,22 @@ template <class T>
 struct SideBoxes {
     LaneBox<T> sides[2];  ///< left, right
 
-    void add(const Vec3<T>& c, bool goes_left) { sides[goes_left ? 0 : 1].extend(LaneBox<T>(c)); }
+    void add(const PrimitiveRef<T>& ref, bool goes_left) { sides[goes_left ? 0 : 1].extend(LaneBox<T>(ref.centroid)); }
     const LaneBox<T>& left() const { return sides[0]; }
     const LaneBox<T>& right() const { return sides[1]; }
+};
+
+/// Both boxes of both sides (a child's ChildBounds), for splits whose policy has neither.
+template <class T>
+struct SideBounds {
+    LaneBox<T> centroids[2], bounds[2];  ///< left, right
+
+    void add(const PrimitiveRef<T>& ref, bool goes_left) {
+        const int side = goes_left ? 0 : 1;
+        centroids[side].extend(LaneBox<T>(ref.centroid));
+        bounds[side].extend(LaneBox<T>(ref.bounds));
+    }
+    ChildBounds<T> child(int side) const { return {bounds[side].aabb(), centroids[side].aabb()}; }
 };
 
 /// Moves the primitives for which goes_left is true before the others and returns the first
@@ -29,11 +42,10 @@ struct SideBoxes {
 /// k-th primitive from the left that goes right with the k-th from the right that goes left,
 /// for as long as the first lies before the second. Here those positions are collected per
 /// block of 64 in branch-free loops (the predicate is a coin toss on many scenes, and its
-/// mispredictions were a quarter of the build time), then swapped pairwise. `boxes` receives
-/// the centroids of both sides.
-template <class T, class GoesLeft>
-PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, SideBoxes<T>& boxes,
-                                 GoesLeft goes_left) {
+/// mispredictions were a quarter of the build time), then swapped pairwise. `boxes`
+/// (SideBoxes or SideBounds) is told of every primitive and its side.
+template <class T, class Boxes, class GoesLeft>
+PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Boxes& boxes, GoesLeft goes_left) {
     constexpr std::ptrdiff_t block = 64;
     std::uint8_t left_offsets[block], right_offsets[block];  // from first, and back from last - 1
     std::ptrdiff_t left_count = 0, right_count = 0, left_start = 0, right_start = 0;
@@ -42,7 +54,7 @@ PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, 
             left_start = 0;
             for (std::ptrdiff_t i = 0; i < block; ++i) {
                 const bool left = goes_left(first[i]);
-                boxes.add(first[i].centroid, left);
+                boxes.add(first[i], left);
                 left_offsets[left_count] = std::uint8_t(i);
                 left_count += !left;
             }
@@ -51,7 +63,7 @@ PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, 
             right_start = 0;
             for (std::ptrdiff_t i = 0; i < block; ++i) {
                 const bool left = goes_left(last[-1 - i]);
-                boxes.add(last[-1 - i].centroid, left);
+                boxes.add(last[-1 - i], left);
                 right_offsets[right_count] = std::uint8_t(i);
                 right_count += left;
             }
@@ -73,13 +85,13 @@ PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, 
         for (;; ++first) {
             if (first == last) return first;
             const bool left = goes_left(*first);
-            boxes.add(first->centroid, left);
+            boxes.add(*first, left);
             if (!left) break;
         }
         for (--last;; --last) {
             if (first == last) return first;
             const bool left = goes_left(*last);
-            boxes.add(last->centroid, left);
+            boxes.add(*last, left);
             if (left) break;
         }
         std::iter_swap(first, last);
