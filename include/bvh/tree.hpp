@@ -141,7 +141,7 @@ public:
         };
         Pending stack[stack_size];
         std::size_t top = 0;
-        ChildRef current = root_;
+        ChildRef current = root_pair_.child[0];
         for (;;) {
             if (current.is_leaf()) {
                 for (std::uint32_t i = current.index, last = current.index + current.count; i < last; ++i)
@@ -296,9 +296,8 @@ private:
         const auto ref = [](const Node& n) {
             return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
         };
-        root_ = ref(nodes_[0]);
-        root_pair_.set(0, nodes_[0].bounds, root_);
-        root_pair_.set(1, nodes_[0].bounds, root_);
+        root_pair_.set(0, nodes_[0].bounds, ref(nodes_[0]));
+        root_pair_.set(1, nodes_[0].bounds, ref(nodes_[0]));
         pairs_.resize((nodes_.size() - 1) / 2);
         detail::for_each_chunk(pairs_.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k)
@@ -357,8 +356,7 @@ private:
 
     std::vector<Node> nodes_;
     detail::HugePageVector<NodePair<Scalar>> pairs_;  ///< what traversal reads; nodes_ is the public view
-    ChildRef root_;
-    NodePair<Scalar> root_pair_{};  ///< the root's box in both lanes, for visitors that test pairs
+    NodePair<Scalar> root_pair_{};  ///< the root's box and reference in both lanes: the walk starts here
     std::vector<Primitive> primitives_;
     std::vector<std::uint32_t> original_index_;
     BuildOptions options_;
