@@ -10,7 +10,6 @@
 #include <sys/resource.h>
 
 #include <chrono>
-#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
@@ -19,9 +18,8 @@
 #include <vector>
 
 #include <bvh/bvh.hpp>
-#include <bvh/io/off.hpp>
-#include <bvh/mesh.hpp>
-#include <bvh_support/scenes.hpp>
+
+#include "scene_arg.hpp"
 
 namespace {
 
@@ -31,15 +29,6 @@ long minor_faults() {
     return usage.ru_minflt;
 }
 
-/// "soupN": N random triangles, as the benchmark's soup scenes; else an OFF file.
-std::vector<bvh::Triangle<float>> load_scene(const std::string& name) {
-    if (name.rfind("soup", 0) == 0 && name.size() > 4) {
-        const std::size_t n = std::stoul(name.substr(4));
-        return bvh_support::random_soup<float>(n, 1u, 1.0, 2.0 / std::cbrt(double(n)));
-    }
-    return bvh::triangles(bvh::io::load_off<float>(name));
-}
-
 }  // namespace
 
 int main(int argc, char** argv) try {
@@ -47,7 +36,7 @@ int main(int argc, char** argv) try {
         std::fprintf(stderr, "usage: %s <mesh.off | soupN> [threads] [builds]\n", argv[0]);
         return 2;
     }
-    const std::vector<bvh::Triangle<float>> triangles = load_scene(argv[1]);
+    const std::vector<bvh::Triangle<float>> triangles = bench::load_scene_arg(argv[1]);
     bvh::BuildOptions options;
     options.threads = argc > 2 ? std::stoul(argv[2]) : 1;
     const int builds = argc > 3 ? std::stoi(argv[3]) : 4;

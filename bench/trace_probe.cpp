@@ -1,0 +1,125 @@
+// bvh_trace_probe: one-thread trace speed of the default tree beside Embree, for any scene.
+//
+//   bvh_trace_probe <mesh.off | soupN> [side] [repetitions]
+//
+// The benchmark's ray sets (side x side primary and incoherent rays, 128 x 128 by default as
+// in the bench, and shadow rays from the primary hits), traced by closest_hit / any_hit, ours
+// and Embree's (MEDIUM), best of `repetitions` one-thread CPU times each. A small soup
+// (soup2000) shows the ratios when both trees fit the caches. The last line is the cost of a
+// ray that misses the root box: preparing the ray and one box test.
+
+#include <time.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include <bvh/bvh.hpp>
+
+#include "rays.hpp"
+#include "scene_arg.hpp"
+#ifdef BVH_HAVE_EMBREE
+#include "embree_scene.hpp"
+#endif
+
+namespace {
+
+using Rays = std::vector<bvh::Ray<float>>;
+
+double thread_seconds() {
+    timespec now{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
+    return double(now.tv_sec) + 1e-9 * double(now.tv_nsec);
+}
+
+/// Best time over `repetitions` of trace(rays), which returns the hit count (kept, so the
+/// queries are not optimised away).
+template <class Trace>
+double best_seconds(const Rays& rays, int repetitions, Trace&& trace, std::size_t& hits) {
+    double best = 1e30;
+    for (int k = 0; k < repetitions; ++k) {
+        const double start = thread_seconds();
+        hits = trace(rays);
+        best = std::min(best, thread_seconds() - start);
+    }
+    return best;
+}
+
+template <class Tree>
+std::size_t trace_closest(const Tree& tree, const Rays& rays) {
+    std::size_t hits = 0;
+    for (const auto& ray : rays) hits += tree.closest_hit(ray).has_value();
+    return hits;
+}
+
+template <class Tree>
+std::size_t trace_any(const Tree& tree, const Rays& rays) {
+    std::size_t hits = 0;
+    for (const auto& ray : rays) hits += tree.any_hit(ray);
+    return hits;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) try {
+    if (argc < 2) {
+        std::fprintf(stderr, "usage: %s <mesh.off | soupN> [side] [repetitions]\n", argv[0]);
+        return 2;
+    }
+    const std::vector<bvh::Triangle<float>> triangles = bench::load_scene_arg(argv[1]);
+    const std::size_t side = argc > 2 ? std::stoul(argv[2]) : 128;  // as the bench
+    const int repetitions = argc > 3 ? std::stoi(argv[3]) : 15;
+    bvh::BuildOptions options;
+    options.threads = 1;
+    const bvh::Bvh<bvh::Triangle<float>> tree(triangles, options);
+    const bvh::Aabb<float> box = tree.bounds();
+
+    Rays sets[4];
+    sets[0] = bench::camera_rays(box, side, side);
+    sets[1] = bvh_support::rays_from_shell(box, side * side, 20261212u);
+    std::vector<bvh::Vec3<float>> hit_points;
+    for (const auto& ray : sets[0])
+        if (const auto hit = tree.closest_hit(ray)) hit_points.push_back(ray.origin + hit->t * ray.direction);
+    sets[2] = bench::shadow_rays(hit_points, bench::light_position(box));
+    sets[3] = sets[1];
+    for (auto& ray : sets[3]) ray.direction = -ray.direction;  // from outside, away from the scene
+    const char* names[4] = {"primary closest", "incoherent closest", "shadow any", "root miss closest"};
+    const bool any[4] = {false, false, true, false};
+
+#ifdef BVH_HAVE_EMBREE
+    const bench::EmbreeDevice device("threads=1");
+    bench::EmbreeScene embree(device, triangles, RTC_BUILD_QUALITY_MEDIUM);
+    embree.commit();
+    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16, leaf 4) vs Embree MEDIUM\n",
+                argv[1], triangles.size(), side, side, repetitions);
+#else
+    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16, leaf 4); no Embree\n", argv[1],
+                triangles.size(), side, side, repetitions);
+#endif
+    for (int set = 0; set < 4; ++set) {
+        const Rays& rays = sets[set];
+        if (rays.empty()) continue;
+        std::size_t hits = 0;
+        const double ours = best_seconds(rays, repetitions, [&](const Rays& r) {
+            return any[set] ? trace_any(tree, r) : trace_closest(tree, r);
+        }, hits);
+        std::printf("  %-19s %7zu rays %7zu hits  ours %7.2f Mrays/s %7.1f ns/ray", names[set], rays.size(), hits,
+                    double(rays.size()) / ours * 1e-6, ours / double(rays.size()) * 1e9);
+#ifdef BVH_HAVE_EMBREE
+        std::size_t embree_hits = 0;
+        const double theirs = best_seconds(rays, repetitions, [&](const Rays& r) {
+            return any[set] ? trace_any(embree, r) : trace_closest(embree, r);
+        }, embree_hits);
+        std::printf("  Embree %7.2f Mrays/s %7.1f ns/ray  ratio %.2f%s", double(rays.size()) / theirs * 1e-6,
+                    theirs / double(rays.size()) * 1e9, theirs / ours, embree_hits == hits ? "" : "  (hit counts differ)");
+#endif
+        std::printf("\n");
+    }
+    return 0;
+} catch (const std::exception& e) {
+    std::fprintf(stderr, "bvh_trace_probe: %s\n", e.what());
+    return 1;
+}
