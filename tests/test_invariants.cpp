@@ -2,6 +2,9 @@
 // scalar) on the generated scenes; determinism across thread counts; the depth bound.
 
 #include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <tuple>
 #include <string>
 #include <vector>
 
@@ -68,5 +71,42 @@ TEMPLATE_LIST_TEST_CASE("BuildOptions::max_depth is respected", "[invariants][de
         const auto soup = test::generated_triangles<T>("soup");
         const Tree soup_tree(soup, options);
         test::check_invariants(soup_tree, soup, options);
+    }
+}
+
+// Bvh::rebuild must give exactly the tree a new Bvh gives, whatever the tree held before
+// (larger, smaller, empty), on one thread and in parallel, and keep the tree on bad input.
+using RebuildConfigs = std::tuple<test::Config<bvh::BinnedSahSplit<>, 4, float>, test::Config<bvh::SweepSahSplit, 16, double>,
+                                  test::Config<bvh::MidpointSplit, 1, float>>;
+
+TEMPLATE_LIST_TEST_CASE("rebuild gives the tree a new Bvh gives and keeps it on bad input", "[invariants][rebuild]",
+                        RebuildConfigs) {
+    using Tree = typename TestType::Tree;
+    using T = typename TestType::scalar;
+    for (std::size_t threads : {1, 2}) {
+        bvh::BuildOptions options;
+        options.threads = threads;
+        options.parallel_threshold = 16;  // small, so that the parallel path runs on these scenes
+        INFO(TestType::name() << ", threads " << threads);
+        Tree tree(test::generated_triangles<T>("sphere"), options);
+        // grid and soup are larger than sphere; sphere again is smaller than both.
+        for (const char* name : {"grid", "soup", "sphere"}) {
+            INFO("rebuilt with " << name);
+            const auto triangles = test::generated_triangles<T>(name);
+            tree.rebuild(triangles);
+            const Tree fresh(triangles, options);
+            CHECK(test::same_tree(tree, fresh));
+            test::check_invariants(tree, triangles, options);
+            test::check_queries(tree, test::generated_scene<T>(name), TestType::name() + " rebuilt");
+        }
+        auto bad = test::generated_triangles<T>("soup");
+        bad[5].p1.y = std::numeric_limits<T>::quiet_NaN();
+        CHECK_THROWS_AS(tree.rebuild(bad), std::invalid_argument);
+        CHECK(test::same_tree(tree, Tree(test::generated_triangles<T>("sphere"), options)));
+        test::check_queries(tree, test::generated_scene<T>("sphere"), TestType::name() + " after a rejected rebuild");
+        tree.rebuild({});
+        CHECK(tree.empty());
+        CHECK(tree.nodes().empty());
+        CHECK_FALSE(tree.closest_hit({{0, 0, -5}, {0, 0, 1}}).has_value());
     }
 }

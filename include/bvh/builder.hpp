@@ -37,15 +37,18 @@ public:
     using Ref = PrimitiveRef<T>;
     using Node = BvhNode<T>;
 
-    /// Reorders `refs` into leaf order and returns the nodes, root first.
-    static std::vector<Node> build(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy) {
-        if (refs.empty()) return {};
+    /// Reorders `refs` into leaf order and returns the nodes, root first, in `storage` (its
+    /// contents dropped, its capacity reused).
+    static std::vector<Node> build(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy,
+                                   std::vector<Node> storage = {}) {
+        storage.clear();
+        if (refs.empty()) return storage;
         Builder builder(refs, options, policy);
         const std::size_t threads = resolve_threads(options.threads);
         const ChildBounds<T> root = builder.root_bounds(threads);
         if (threads > 1 && refs.size() >= 2 * std::max<std::size_t>(options.parallel_threshold, 1))
-            return builder.build_parallel(threads, root);
-        std::vector<Node> nodes;
+            return builder.build_parallel(threads, root, std::move(storage));
+        std::vector<Node> nodes = std::move(storage);
         reserve_huge(nodes, expected_nodes(refs.size()));
         nodes.emplace_back();
         builder.build_node(nodes, 0, 0, refs.size(), 0, root);
@@ -179,7 +182,7 @@ private:
         ChildBounds<T> boxes;
     };
 
-    std::vector<Node> build_parallel(std::size_t threads, const ChildBounds<T>& root) {
+    std::vector<Node> build_parallel(std::size_t threads, const ChildBounds<T>& root, std::vector<Node> storage) {
         const std::size_t n = refs_.size();
         cut_ = std::max({options_.parallel_threshold, n / (8 * threads), std::size_t(2)});
         top_.reserve(64);
@@ -215,7 +218,7 @@ private:
         for (auto& thread : workers) thread.join();
         for (auto& failure : failures)
             if (failure) std::rethrow_exception(failure);
-        return assemble(threads);
+        return assemble(threads, std::move(storage));
     }
 
     void run_tasks(std::size_t worker) {
@@ -279,7 +282,7 @@ private:
     }
 
     /// Lays the top nodes and the subtrees out depth first, as build_node would have.
-    std::vector<Node> assemble(std::size_t threads) {
+    std::vector<Node> assemble(std::size_t threads, std::vector<Node> nodes) {
         struct Copy {
             const TopNode* subtree;
             std::size_t base;  ///< where the subtree's nodes after its root go
@@ -290,7 +293,6 @@ private:
             if (top.is_subtree) total += top.size - 1;
             else if (!top.is_leaf) total += 2;
         }
-        std::vector<Node> nodes;
         reserve_huge(nodes, total, true);
         nodes.resize(total);
         std::size_t next = 1;

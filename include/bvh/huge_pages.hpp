@@ -91,8 +91,10 @@ using HugePageVector = std::vector<T, HugePageAllocator<T>>;
 
 /// v.reserve(count), with huge pages advised for the new storage (call before touching it);
 /// `populate` when all of it will be written (not for a reserve that only estimates).
+/// Storage that already holds `count` is kept as it is.
 template <class T, class Allocator>
 void reserve_huge(std::vector<T, Allocator>& v, std::size_t count, bool populate = false) {
+    if (v.capacity() >= count) return;
     v.reserve(count);
     advise_huge_pages(v.data(), v.capacity() * sizeof(T), populate);
 }

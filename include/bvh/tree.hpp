@@ -59,51 +59,15 @@ public:
     /// there are more than 2^32 - 1 primitives.
     explicit Bvh(std::vector<Primitive> primitives, const BuildOptions& options = {}, SplitPolicy policy = {})
         : options_(options) {
-        if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
-            throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
-                                        std::to_string(primitives.size()) + ")");
-        const std::size_t threads = detail::resolve_threads(options.threads);
-        detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
-        // Chunks run in index order and each stops at its first bad primitive, so the error
-        // (the first one rethrown) names the lowest bad index, as a serial loop would.
-        detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t i = begin; i < end; ++i) {
-                const Aabb<Scalar> box = primitives[i].bounds();
-                const Vec3<Scalar> centroid = primitives[i].centroid();
-                if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
-                if (box.empty())
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
-                refs[i] = {box, centroid, std::uint32_t(i)};
-            }
-        });
-        nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy);
-        make_pairs(threads);
-        detail::reserve_huge(original_index_, refs.size(), true);
-        original_index_.resize(refs.size());
-        detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t i = begin; i < end; ++i) original_index_[i] = refs[i].index;
-        });
-        // In place while the input fits a cache (see to_leaf_order); beyond that a cycle is a
-        // chain of dependent cache misses (1M triangles: 385 -> 512 ms), and a gather into
-        // new storage, whose reads are independent and split across threads, is faster.
-        if constexpr (std::is_move_assignable_v<Primitive>) {
-            if (refs.size() * sizeof(Primitive) <= in_place_bytes) {
-                to_leaf_order(primitives, refs);
-                primitives_ = std::move(primitives);
-                return;
-            }
-        }
-        detail::reserve_huge(primitives_, refs.size(), true);
-        if constexpr (std::is_default_constructible_v<Primitive>) {
-            primitives_.resize(refs.size());
-            detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-                for (std::size_t i = begin; i < end; ++i) primitives_[i] = std::move(primitives[refs[i].index]);
-            });
-        } else {
-            for (const auto& ref : refs) primitives_.push_back(std::move(primitives[ref.index]));
-        }
+        build(std::move(primitives), policy);
     }
+
+    /// Builds the tree anew over `primitives`, with the same options, in this tree's storage:
+    /// the same tree as a new Bvh, without the fresh memory (a program that rebuilds every
+    /// frame). Throws as the constructor; after std::invalid_argument the tree is unchanged,
+    /// after any other exception it is empty. Storage keeps the largest capacity it has had.
+    /// Not while another thread queries the tree.
+    void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
     std::size_t size() const { return primitives_.size(); }
     bool empty() const { return primitives_.empty(); }
@@ -267,6 +231,70 @@ private:
         }
     }
 
+    /// Validates `primitives` (members untouched so far), then builds into the members,
+    /// reusing their storage; a failure after validation leaves the tree empty.
+    void build(std::vector<Primitive> primitives, const SplitPolicy& policy) {
+        if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
+            throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
+                                        std::to_string(primitives.size()) + ")");
+        const std::size_t threads = detail::resolve_threads(options_.threads);
+        detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
+        // Chunks run in index order and each stops at its first bad primitive, so the error
+        // (the first one rethrown) names the lowest bad index, as a serial loop would.
+        detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) {
+                const Aabb<Scalar> box = primitives[i].bounds();
+                const Vec3<Scalar> centroid = primitives[i].centroid();
+                if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
+                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
+                if (box.empty())
+                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
+                refs[i] = {box, centroid, std::uint32_t(i)};
+            }
+        });
+        try {
+            build_valid(primitives, refs, threads, policy);
+        } catch (...) {
+            nodes_.clear();
+            pairs_.clear();
+            primitives_.clear();
+            original_index_.clear();
+            throw;
+        }
+    }
+
+    /// build() after validation: refs hold every primitive's bounds, in input order.
+    template <class Refs>
+    void build_valid(std::vector<Primitive>& primitives, Refs& refs, std::size_t threads, const SplitPolicy& policy) {
+        nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, std::move(nodes_));
+        make_pairs(threads);
+        detail::reserve_huge(original_index_, refs.size(), true);
+        original_index_.resize(refs.size());
+        detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) original_index_[i] = refs[i].index;
+        });
+        // In place while the input fits a cache (see to_leaf_order); beyond that a cycle is a
+        // chain of dependent cache misses (1M triangles: 385 -> 512 ms), and a gather into
+        // new storage, whose reads are independent and split across threads, is faster.
+        if constexpr (std::is_move_assignable_v<Primitive>) {
+            if (refs.size() * sizeof(Primitive) <= in_place_bytes) {
+                to_leaf_order(primitives, refs);
+                primitives_ = std::move(primitives);
+                return;
+            }
+        }
+        primitives_.clear();
+        detail::reserve_huge(primitives_, refs.size(), true);
+        if constexpr (std::is_default_constructible_v<Primitive>) {
+            primitives_.resize(refs.size());
+            detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) primitives_[i] = std::move(primitives[refs[i].index]);
+            });
+        } else {
+            for (const auto& ref : refs) primitives_.push_back(std::move(primitives[ref.index]));
+        }
+    }
+
     /// Moves primitives[original_index_[i]] to slot i for every i, in place: the input vector
     /// becomes the leaf-order storage, and a build touches no fresh memory for it (a cold
     /// bunny build faulted 610 times for a second copy). Each cycle of the permutation is
@@ -292,6 +320,7 @@ private:
     /// The traversal layout (node_pair.hpp) from nodes_: the children of nodes_ pair k are
     /// nodes_[2k + 1] and nodes_[2k + 2], so the pairs keep the nodes' depth-first order.
     void make_pairs(std::size_t threads) {
+        pairs_.clear();
         if (nodes_.empty()) return;
         const auto ref = [](const Node& n) {
             return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
