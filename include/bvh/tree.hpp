@@ -32,8 +32,9 @@
 namespace bvh {
 
 /// A binary BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see
-/// split/split.hpp), with at most `MaxLeafTriangles` primitives per leaf. Immutable once
-/// built; const member functions may be called from many threads at once.
+/// split/split.hpp), with at most `MaxLeafTriangles` primitives per leaf. Only the
+/// constructor and rebuild() change it; const member functions may be called from many
+/// threads at once.
 template <class Primitive, class SplitPolicy = BinnedSahSplit<>, std::size_t MaxLeafTriangles = 4>
 class Bvh {
     static_assert(check_primitive<Primitive>());
