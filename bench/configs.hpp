@@ -43,6 +43,7 @@ struct Plan {
     std::vector<Query> trace_one_thread;
     std::vector<Query> trace_all_cores;
     bool errors = true;
+    bool rebuild = false;  ///< also time Bvh::rebuild of one tree (1 thread and all cores)
 };
 
 /// Registers a benchmark. Work on several threads is timed by the wall clock; work on one
@@ -180,6 +181,23 @@ void register_config(const std::string& scene_name, const std::string& impl, con
             c["mean_leaf"] = stats.mean_leaf_size;
         };
     };
+    // One tree rebuilt in its own storage, as a program that rebuilds every frame would.
+    const auto rebuild = [scene_name](unsigned threads) {
+        return [scene_name, threads](benchmark::State& state) {
+            Scene& s = scene(scene_name);
+            const std::vector<Primitive> primitives = primitives_of<Primitive>(s);
+            bvh::BuildOptions build_options;
+            build_options.threads = threads;
+            Tree tree(primitives, build_options);
+            for (auto _ : state) {
+                state.PauseTiming();
+                std::vector<Primitive> copy = primitives;
+                state.ResumeTiming();
+                tree.rebuild(std::move(copy));
+            }
+            state.counters["triangles"] = double(primitives.size());
+        };
+    };
     const auto trace = [scene_name, key, tree_of](Query query, unsigned threads) {
         return [scene_name, key, tree_of, query, threads](benchmark::State& state) {
             Scene& s = scene(scene_name);
@@ -196,6 +214,10 @@ void register_config(const std::string& scene_name, const std::string& impl, con
         registered(prefix_build + "1", 1, build(1))->Unit(benchmark::kMillisecond);
     if (plan.build_all_cores && all > 1)
         registered(prefix_build + std::to_string(all), all, build(all))->Unit(benchmark::kMillisecond);
+    if (plan.rebuild) {
+        registered("rebuild/" + key + "/threads:1", 1, rebuild(1))->Unit(benchmark::kMillisecond);
+        if (all > 1) registered("rebuild/" + key + "/threads:" + std::to_string(all), all, rebuild(all))->Unit(benchmark::kMillisecond);
+    }
     if (plan.errors)
         registered("error/" + key, 1,
                    [scene_name, key, tree_of](benchmark::State& state) {

@@ -85,7 +85,7 @@ void register_quick(const std::string& scene, bool big) {
         const bool is_default = policy == "binned16";
         register_ours(scene, policy, 4, false, false,
                       Plan{true, is_default, is_default ? all_queries : queries,
-                           is_default ? all_queries : std::vector<Query>{}, true});
+                           is_default ? all_queries : std::vector<Query>{}, true, is_default});
     }
     // Leaf sizes on small scenes only: on the 1M scenes they would cost a minute of builds.
     if (!big)

@@ -83,6 +83,9 @@ def collect(runs):
             for counter in ["triangles", "sah", "nodes", "depth", "bytes"]:
                 if counter in b:
                     r[counter] = b[counter]
+        elif kind == "rebuild":
+            threads = int(parts[3].split(":")[1])
+            r["rebuild_ms_1t" if threads == 1 else "rebuild_ms_all"] = ms(b, threads)
         elif kind == "trace":
             query, threads = parts[3], int(parts[4].split(":")[1])
             all_threads = max(all_threads, threads)
@@ -137,8 +140,8 @@ def collect(runs):
 
 def columns():
     cols = ["scene", "triangles", "impl", "policy", "leaf", "scalar", "test", "build_ms_1t", "build_ms_all",
-            "build_ms_1t_vs_embree_medium", "build_ms_all_vs_embree_medium", "sah", "sah_excess_pct", "nodes",
-            "depth", "bytes"]
+            "rebuild_ms_1t", "rebuild_ms_all", "build_ms_1t_vs_embree_medium", "build_ms_all_vs_embree_medium",
+            "sah", "sah_excess_pct", "nodes", "depth", "bytes"]
     for q in QUERIES:
         cols += [f"{q}_mrays_1t", f"{q}_mrays_all", f"{q}_vs_embree_medium_1t", f"{q}_vs_embree_medium_all",
                  f"{q}_vs_embree_high_1t", f"{q}_nodes_per_ray", f"{q}_prims_per_ray"]
@@ -378,7 +381,7 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
                   f"embree: {context.get('bvh_bench_embree', '?')}", "```", ""]
     lines += ["## Headline: default tree (binned SAH 16 bins, leaf 4, float, watertight) vs Embree 3 medium", "",
               "Ratios > 1: ours is faster (throughput) — for build, ours/Embree time (< 1: ours faster).", ""]
-    head = ["scene", "tris", "build ms 1t", "Embree ms 1t", "build ratio"]
+    head = ["scene", "tris", "build ms 1t", "Embree ms 1t", "build ratio", "rebuild ms 1t"]
     for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
         head += [f"{q} Mrays/s 1t", "vs Embree"]
     body = []
@@ -388,7 +391,7 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
         if not r:
             continue
         line = [scene, f"{int(r.get('triangles', 0)):,}", num(r.get("build_ms_1t")), num(e.get("build_ms_1t")),
-                num(r.get("build_ms_1t_vs_embree_medium"), 2)]
+                num(r.get("build_ms_1t_vs_embree_medium"), 2), num(r.get("rebuild_ms_1t"))]
         for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
             line += [num(r.get(f"{q}_mrays_1t")), num(r.get(f"{q}_vs_embree_medium_1t"), 2)]
         body.append(line)
@@ -398,7 +401,8 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
               "the build-time exponent is shown beside that of N log N over the same sizes.", ""]
     lines += [md_table(["target", "scene", "measured", "goal", "met"], targets(rows, exponents, all_threads)), ""]
     lines += [f"## All cores ({all_threads} threads), default tree vs Embree medium", ""]
-    head = ["scene", "build ms", "Embree ms"] + [f"{q} Mrays/s" for q in QUERIES] + ["vs Embree (primary/incoherent/shadow)"]
+    head = (["scene", "build ms", "Embree ms", "rebuild ms"] + [f"{q} Mrays/s" for q in QUERIES] +
+            ["vs Embree (primary/incoherent/shadow)"])
     body = []
     for scene in scenes:
         r = rows.get((scene, "binned16-L4-float-wt"))
@@ -407,7 +411,7 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
             continue
         ratios = "/".join(num(r.get(f"{q}_vs_embree_medium_all"), 2) for q in
                           ["primary-closest", "incoherent-closest", "shadow-any"])
-        body.append([scene, num(r.get("build_ms_all")), num(e.get("build_ms_all"))] +
+        body.append([scene, num(r.get("build_ms_all")), num(e.get("build_ms_all")), num(r.get("rebuild_ms_all"))] +
                     [num(r.get(f"{q}_mrays_all")) for q in QUERIES] + [ratios])
     lines += [md_table(head, body), ""]
     lines += ["## Policies (leaf 4, float, watertight, 1 thread)", ""]
