@@ -13,8 +13,7 @@ namespace bvh {
 
 /// Where a child leads: a leaf of `count` (>= 1) primitives starting at primitives()[index],
 /// or (count == 0) the inner node whose children are pairs[index]. Trivial (ChildRef{} is
-/// zero): the traversal's stack of 64 entries is then not zeroed per ray, which cost 64
-/// stores, a tenth of a primary ray's time.
+/// zero), so that the traversal's stack of 64 entries is not zeroed per ray (64 stores).
 struct ChildRef {
     std::uint32_t index;
     std::uint32_t count;

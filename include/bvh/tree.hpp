@@ -65,9 +65,9 @@ public:
 
     /// Builds the tree anew over `primitives`, with the same options, in this tree's storage:
     /// the same tree as a new Bvh, without the fresh memory (a program that rebuilds every
-    /// frame). Throws as the constructor; after std::invalid_argument the tree is unchanged,
-    /// after any other exception it is empty. Storage keeps the largest capacity it has had.
-    /// Not while another thread queries the tree.
+    /// frame). Throws as the constructor: the tree is then unchanged after
+    /// std::invalid_argument, and unchanged or empty after any other exception. Storage keeps
+    /// the largest capacity it has had. Not while another thread queries the tree.
     void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
     std::size_t size() const { return primitives_.size(); }
