@@ -159,16 +159,22 @@ struct ConstPoint {
     bvh::Vec3<float> centroid() const { return position; }
 };
 
+/// `count` random points, point i with the payload {i, ~i}.
 template <class Point>
-void check_leaf_order_keeps_every_primitive(std::size_t count) {
-    bvh_support::Random random(31);
+std::vector<Point> random_owning_points(std::size_t count, std::uint32_t seed) {
+    bvh_support::Random random(seed);
     std::vector<Point> points;
     points.reserve(count);
     for (std::uint32_t i = 0; i < count; ++i) {
         const bvh::Vec3<float> p(float(random.uniform(-1, 1)), float(random.uniform(-1, 1)), float(random.uniform(-1, 1)));
         points.push_back(Point{p, std::vector<std::uint32_t>{i, ~i}});
     }
-    const bvh::Bvh<Point, bvh::BinnedSahSplit<>, 4> tree(std::move(points));
+    return points;
+}
+
+/// Every input point appears once in the tree's leaf order, with its own payload.
+template <class Tree>
+void check_every_primitive_once(const Tree& tree, std::size_t count) {
     REQUIRE(tree.size() == count);
     std::vector<bool> seen(count);
     std::size_t wrong = 0, repeated = 0;
@@ -183,6 +189,18 @@ void check_leaf_order_keeps_every_primitive(std::size_t count) {
     }
     CHECK(repeated == 0);
     CHECK(wrong == 0);
+}
+
+/// Built anew, and rebuilt into a tree that held more primitives (whose storage it reuses).
+template <class Point>
+void check_leaf_order_keeps_every_primitive(std::size_t count) {
+    using Tree = bvh::Bvh<Point, bvh::BinnedSahSplit<>, 4>;
+    const Tree tree(random_owning_points<Point>(count, 31));
+    check_every_primitive_once(tree, count);
+    Tree rebuilt(random_owning_points<Point>(count + count / 2, 32));
+    rebuilt.rebuild(random_owning_points<Point>(count, 31));
+    check_every_primitive_once(rebuilt, count);
+    CHECK(test::same_tree(rebuilt, tree));
 }
 
 TEST_CASE("leaf order keeps every primitive, in place, by gather and by move-construction", "[genericity]") {

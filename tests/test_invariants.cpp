@@ -75,7 +75,8 @@ TEMPLATE_LIST_TEST_CASE("BuildOptions::max_depth is respected", "[invariants][de
 }
 
 // Bvh::rebuild must give exactly the tree a new Bvh gives, whatever the tree held before
-// (larger, smaller, empty), on one thread and in parallel, and keep the tree on bad input.
+// (smaller, larger, nothing), on one thread and in parallel, and keep the tree when a
+// primitive is rejected. (The gather path, for large inputs, is rebuilt in test_genericity.)
 using RebuildConfigs = std::tuple<test::Config<bvh::BinnedSahSplit<>, 4, float>, test::Config<bvh::SweepSahSplit, 16, double>,
                                   test::Config<bvh::MidpointSplit, 1, float>>;
 
@@ -108,5 +109,9 @@ TEMPLATE_LIST_TEST_CASE("rebuild gives the tree a new Bvh gives and keeps it on 
         CHECK(tree.empty());
         CHECK(tree.nodes().empty());
         CHECK_FALSE(tree.closest_hit({{0, 0, -5}, {0, 0, 1}}).has_value());
+        const auto sphere = test::generated_triangles<T>("sphere");
+        tree.rebuild(sphere);  // into the emptied tree
+        CHECK(test::same_tree(tree, Tree(sphere, options)));
+        test::check_queries(tree, test::generated_scene<T>("sphere"), TestType::name() + " rebuilt after empty");
     }
 }

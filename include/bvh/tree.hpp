@@ -63,11 +63,14 @@ public:
         build(std::move(primitives), policy);
     }
 
-    /// Builds the tree anew over `primitives`, with the same options, in this tree's storage:
-    /// the same tree as a new Bvh, without the fresh memory (a program that rebuilds every
-    /// frame). Throws as the constructor: the tree is then unchanged after
-    /// std::invalid_argument, and unchanged or empty after any other exception. Storage keeps
-    /// the largest capacity it has had. Not while another thread queries the tree.
+    /// Builds the tree anew over `primitives`, with the same options: the same tree as a new
+    /// Bvh, with its nodes, node pairs and index map in the storage this tree already has, so
+    /// a program that rebuilds every frame does not fault fresh memory in for them. Those keep
+    /// the largest capacity they have had; the primitives are stored in `primitives` itself
+    /// (or gathered into this tree's primitive storage when large). Throws as the
+    /// constructor: a rejected primitive or size leaves the tree unchanged, a failure during
+    /// the build (bad_alloc, an exception from the policy or a primitive's move) leaves it
+    /// empty. Not while another thread queries the tree.
     void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
     std::size_t size() const { return primitives_.size(); }
