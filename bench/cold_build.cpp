@@ -14,6 +14,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <exception>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -50,18 +51,14 @@ int main(int argc, char** argv) try {
         std::vector<bvh::Triangle<float>> copy = triangles;  // the tree takes its input by value
         const long faults_before = minor_faults();
         const auto start = std::chrono::steady_clock::now();
-        std::size_t nodes = 0;
-        if (rebuild) {
-            if (k == 0) kept = bvh::Bvh<bvh::Triangle<float>>(std::move(copy), options);
-            else kept.rebuild(std::move(copy));
-            nodes = kept.nodes().size();
-        } else {
-            const bvh::Bvh<bvh::Triangle<float>> tree(std::move(copy), options);
-            nodes = tree.nodes().size();
-        }
+        std::optional<bvh::Bvh<bvh::Triangle<float>>> fresh;  // destroyed after the timing
+        if (!rebuild) fresh.emplace(std::move(copy), options);
+        else if (k == 0) kept = bvh::Bvh<bvh::Triangle<float>>(std::move(copy), options);
+        else kept.rebuild(std::move(copy));
         const std::chrono::duration<double, std::milli> elapsed = std::chrono::steady_clock::now() - start;
-        std::printf("build %d: %8.2f ms, %6ld page faults, %zu nodes\n", k + 1, elapsed.count(),
-                    minor_faults() - faults_before, nodes);
+        const long faults = minor_faults() - faults_before;
+        std::printf("build %d: %8.2f ms, %6ld page faults, %zu nodes\n", k + 1, elapsed.count(), faults,
+                    (fresh ? *fresh : kept).nodes().size());
     }
     return 0;
 } catch (const std::exception& error) {
