@@ -60,20 +60,24 @@ inline benchmark::internal::Benchmark* registered(const std::string& name, unsig
 /// takes it by value) and releasing the previous tree happen with the timer paused. One
 /// untimed build comes first, as for Embree: whether the first timed build finds its memory
 /// already faulted in depended on which benchmark ran before (bunny midpoint: 8 to 17 ms in
-/// three runs); bvh_cold_build measures fresh-process builds.
+/// three runs); bvh_cold_build measures fresh-process builds. With `rebuild`, one tree is
+/// rebuilt in its own storage instead (Bvh::rebuild), as a program that rebuilds every frame.
 template <class Tree, class Primitive>
 std::optional<Tree> timed_builds(benchmark::State& state, const std::vector<Primitive>& primitives,
-                                 unsigned threads) {
+                                 unsigned threads, bool rebuild = false) {
     bvh::BuildOptions build_options;
     build_options.threads = threads;
     std::optional<Tree> tree;
     tree.emplace(primitives, build_options);
     for (auto _ : state) {
         state.PauseTiming();
-        tree.reset();
+        if (!rebuild) tree.reset();
         std::vector<Primitive> copy = primitives;
         state.ResumeTiming();
-        tree.emplace(std::move(copy), build_options);
+        if (rebuild)
+            tree->rebuild(std::move(copy));
+        else
+            tree.emplace(std::move(copy), build_options);
     }
     return tree;
 }
@@ -167,11 +171,11 @@ void register_config(const std::string& scene_name, const std::string& impl, con
     const auto tree_of = [key](Scene& s) -> const Tree& {
         return cached_tree<Tree>(key, [&] { return Tree(primitives_of<Primitive>(s)); });
     };
-    const auto build = [scene_name](unsigned threads) {
-        return [scene_name, threads](benchmark::State& state) {
+    const auto build = [scene_name](unsigned threads, bool rebuild = false) {
+        return [scene_name, threads, rebuild](benchmark::State& state) {
             Scene& s = scene(scene_name);
             const std::vector<Primitive> primitives = primitives_of<Primitive>(s);
-            const bvh::Stats stats = timed_builds<Tree>(state, primitives, threads)->stats();
+            const bvh::Stats stats = timed_builds<Tree>(state, primitives, threads, rebuild)->stats();
             auto& c = state.counters;
             c["triangles"] = double(primitives.size());
             c["sah"] = stats.sah_cost;
@@ -179,23 +183,6 @@ void register_config(const std::string& scene_name, const std::string& impl, con
             c["depth"] = double(stats.max_depth);
             c["bytes"] = double(stats.memory_bytes);
             c["mean_leaf"] = stats.mean_leaf_size;
-        };
-    };
-    // One tree rebuilt in its own storage, as a program that rebuilds every frame would.
-    const auto rebuild = [scene_name](unsigned threads) {
-        return [scene_name, threads](benchmark::State& state) {
-            Scene& s = scene(scene_name);
-            const std::vector<Primitive> primitives = primitives_of<Primitive>(s);
-            bvh::BuildOptions build_options;
-            build_options.threads = threads;
-            Tree tree(primitives, build_options);
-            for (auto _ : state) {
-                state.PauseTiming();
-                std::vector<Primitive> copy = primitives;
-                state.ResumeTiming();
-                tree.rebuild(std::move(copy));
-            }
-            state.counters["triangles"] = double(primitives.size());
         };
     };
     const auto trace = [scene_name, key, tree_of](Query query, unsigned threads) {
@@ -215,8 +202,10 @@ void register_config(const std::string& scene_name, const std::string& impl, con
     if (plan.build_all_cores && all > 1)
         registered(prefix_build + std::to_string(all), all, build(all))->Unit(benchmark::kMillisecond);
     if (plan.rebuild) {
-        registered("rebuild/" + key + "/threads:1", 1, rebuild(1))->Unit(benchmark::kMillisecond);
-        if (all > 1) registered("rebuild/" + key + "/threads:" + std::to_string(all), all, rebuild(all))->Unit(benchmark::kMillisecond);
+        registered("rebuild/" + key + "/threads:1", 1, build(1, true))->Unit(benchmark::kMillisecond);
+        if (all > 1)
+            registered("rebuild/" + key + "/threads:" + std::to_string(all), all, build(all, true))
+                ->Unit(benchmark::kMillisecond);
     }
     if (plan.errors)
         registered("error/" + key, 1,

@@ -268,8 +268,8 @@ private:
     }
 
     /// build() after validation: refs hold every primitive's bounds, in input order.
-    template <class Refs>
-    void build_valid(std::vector<Primitive>& primitives, Refs& refs, std::size_t threads, const SplitPolicy& policy) {
+    void build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
+                     std::size_t threads, const SplitPolicy& policy) {
         nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, std::move(nodes_));
         make_pairs(threads);
         detail::reserve_huge(original_index_, refs.size(), true);
