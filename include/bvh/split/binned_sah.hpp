@@ -1,9 +1,12 @@
 #pragma once
 /// \file split/binned_sah.hpp
 /// Binned SAH (Wald 2007, "On fast construction of SAH-based bounding volume hierarchies"):
-/// centroids fall into `Bins` equal bins per axis; the SAH is evaluated on the Bins - 1
-/// planes between bins. O(n) per node. Nodes of at most `Bins` primitives are split by the
-/// exact sweep instead: it is both cheaper there and better.
+/// centroids fall into equal bins per axis; the SAH is evaluated on the planes between bins.
+/// O(n) per node. Nodes of at most `Bins` primitives are split by the exact sweep instead: it
+/// is both cheaper there and better. Nodes of more than `large_node` primitives get
+/// `LargeNodeBins` bins (twice as many by default): their splits shape most of the tree, and
+/// there the bins cost little beside the primitives (16 / 32 bins: SAH 1.025 -> 1.018x the
+/// sweep's on the bunny, 1.027 -> 1.017x on a 1.1M-triangle scene, for ~1 % more build time).
 
 #include <algorithm>
 #include <array>
@@ -25,14 +28,25 @@
 
 namespace bvh {
 
-template <std::size_t Bins = 16>
+template <std::size_t Bins = 16, std::size_t LargeNodeBins = 2 * Bins>
 struct BinnedSahSplit {
-    static_assert(Bins >= 2, "BinnedSahSplit needs at least 2 bins");
+    static_assert(Bins >= 2 && LargeNodeBins >= 2, "BinnedSahSplit needs at least 2 bins");
     static constexpr std::size_t bin_count = Bins;
+    static constexpr std::size_t large_node_bin_count = LargeNodeBins;
+    /// Nodes of more primitives than this are binned with LargeNodeBins bins.
+    static constexpr std::size_t large_node = 128;
 
     template <class T>
     std::optional<Split<T>> operator()(SplitTask<T>& task) const {
         if (task.size() <= Bins) return SweepSahSplit{}(task);
+        if (task.size() > large_node) return split_binned<LargeNodeBins>(task);
+        return split_binned<Bins>(task);
+    }
+
+private:
+    /// The binned split of `task` with `B` bins per axis.
+    template <std::size_t B, class T>
+    static std::optional<Split<T>> split_binned(SplitTask<T>& task) {
         const SahNode<T> sah(task);
         if (!(sah.area > 0)) return std::nullopt;  // all primitives at one point: the builder falls back
 
@@ -40,13 +54,13 @@ struct BinnedSahSplit {
         const Vec3<T> extent = task.centroid_bounds.extent();
         Vec3<T> scale(0);
         for (int axis = 0; axis < 3; ++axis)
-            if (extent[axis] > 0) scale[axis] = T(Bins) / extent[axis];
+            if (extent[axis] > 0) scale[axis] = T(B) / extent[axis];
         // (c - origin) * scale is exact under power-of-two scaling of the scene.
         // Clamped before the conversion, which keeps it in range (NaN, from a tiny extent whose
         // scale overflowed, goes to the last bin).
         const auto bin_of = [&](const PrimitiveRef<T>& ref, int axis) {
             const T position = (ref.centroid[axis] - origin[axis]) * scale[axis];
-            return std::size_t(position < T(Bins - 1) ? position : T(Bins - 1));
+            return std::size_t(position < T(B - 1) ? position : T(B - 1));
         };
         // The same bins, three axes at once in 4 lanes. g++ does not vectorise this; for float
         // it is written with SSE2 (min_ps also sends NaN to the last bin).
@@ -59,17 +73,17 @@ struct BinnedSahSplit {
                 __m128 c = _mm_loadu_ps(&ref.centroid.x);  // x y z and the index's bits
                 c = _mm_shuffle_ps(c, c, _MM_SHUFFLE(2, 2, 1, 0));
                 const __m128 position = _mm_mul_ps(_mm_sub_ps(c, _mm_loadu_ps(lane_origin)), _mm_loadu_ps(lane_scale));
-                _mm_storeu_si128(reinterpret_cast<__m128i*>(b), _mm_cvttps_epi32(_mm_min_ps(position, _mm_set1_ps(T(Bins - 1)))));
+                _mm_storeu_si128(reinterpret_cast<__m128i*>(b), _mm_cvttps_epi32(_mm_min_ps(position, _mm_set1_ps(T(B - 1)))));
                 return;
             }
 #endif
             const T c[4] = {ref.centroid.x, ref.centroid.y, ref.centroid.z, ref.centroid.z};
             for (int k = 0; k < 4; ++k) {
                 const T position = (c[k] - lane_origin[k]) * lane_scale[k];
-                b[k] = std::int32_t(position < T(Bins - 1) ? position : T(Bins - 1));
+                b[k] = std::int32_t(position < T(B - 1) ? position : T(B - 1));
             }
         };
-        const auto add = [&](BinSet<T>& set, const PrimitiveRef<T>& ref) {
+        const auto add = [&](BinSet<T, B>& set, const PrimitiveRef<T>& ref) {
             std::int32_t b[4];
             bins_of(ref, b);
             const LaneBox<T> box(ref.bounds);
@@ -78,12 +92,12 @@ struct BinnedSahSplit {
                 ++set.counts[axis][b[axis]];
             }
         };
-        BinSet<T> bins;
+        BinSet<T, B> bins;
         const PrimitiveRef<T>* ref = task.begin;
         if (task.size() >= 128) {
             // Neighbouring primitives often fall into the same bins; two sets of bins, one
             // for even and one for odd positions, halve the chains of dependent updates.
-            BinSet<T> odd;
+            BinSet<T, B> odd;
             for (; ref + 1 < task.end; ref += 2) {
                 add(bins, ref[0]);
                 add(odd, ref[1]);
@@ -98,17 +112,17 @@ struct BinnedSahSplit {
         std::size_t best_bin = 0;  // the left side holds bins 0..best_bin
         for (int axis = 0; axis < 3; ++axis) {
             if (!(scale[axis] > 0)) continue;
-            std::array<double, Bins> right_weighted{};  // area * count of bins i+1..Bins-1
+            std::array<double, B> right_weighted{};  // area * count of bins i+1..B-1
             LaneBox<T> right;
             std::size_t right_count = 0;
-            for (std::size_t i = Bins - 1; i > 0; --i) {
+            for (std::size_t i = B - 1; i > 0; --i) {
                 right.extend(bins.boxes[axis][i]);
                 right_count += bins.counts[axis][i];
                 right_weighted[i - 1] = sah.half_area(right) * double(right_count);
             }
             LaneBox<T> left;
             std::size_t left_count = 0;
-            for (std::size_t i = 0; i + 1 < Bins; ++i) {
+            for (std::size_t i = 0; i + 1 < B; ++i) {
                 left.extend(bins.boxes[axis][i]);
                 left_count += bins.counts[axis][i];
                 if (left_count == 0 || left_count == task.size()) continue;
@@ -126,7 +140,7 @@ struct BinnedSahSplit {
         // of their bins; their centroid boxes are gathered by the partition.
         ChildBounds<T> left, right;
         LaneBox<T> left_box, right_box;
-        for (std::size_t i = 0; i < Bins; ++i) (i <= best_bin ? left_box : right_box).extend(bins.boxes[best_axis][i]);
+        for (std::size_t i = 0; i < B; ++i) (i <= best_bin ? left_box : right_box).extend(bins.boxes[best_axis][i]);
         left.bounds = left_box.aabb();
         right.bounds = right_box.aabb();
         detail::SideBoxes<T> centroids;
@@ -139,15 +153,14 @@ struct BinnedSahSplit {
         return Split<T>{best_axis, position, std::size_t(middle - task.begin), {{left, right}}};
     }
 
-private:
     /// Per axis and bin: the union of the primitives' boxes and their count.
-    template <class T>
+    template <class T, std::size_t B>
     struct BinSet {
-        std::array<std::array<LaneBox<T>, Bins>, 3> boxes{};
-        std::array<std::array<std::uint32_t, Bins>, 3> counts{};
+        std::array<std::array<LaneBox<T>, B>, 3> boxes{};
+        std::array<std::array<std::uint32_t, B>, 3> counts{};
         void merge(const BinSet& other) {
             for (int axis = 0; axis < 3; ++axis)
-                for (std::size_t i = 0; i < Bins; ++i) {
+                for (std::size_t i = 0; i < B; ++i) {
                     boxes[axis][i].extend(other.boxes[axis][i]);
                     counts[axis][i] += other.counts[axis][i];
                 }

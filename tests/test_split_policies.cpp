@@ -1,0 +1,110 @@
+// The split policies called directly on one node and checked against a brute-force
+// reference: the binned SAH must pick the cheapest of its bin planes, with twice the bins on
+// large nodes.
+
+#include <cmath>
+#include <cstddef>
+#include <limits>
+#include <optional>
+#include <vector>
+
+#include "test_support.hpp"
+
+namespace {
+
+using Ref = bvh::PrimitiveRef<float>;
+
+/// Half the surface area, in double, of the union of `boxes`.
+double half_area_of(const std::vector<bvh::Aabb<float>>& boxes) {
+    bvh::Aabb<float> box;
+    for (const auto& b : boxes) box.extend(b);
+    const double dx = double(box.max.x) - box.min.x, dy = double(box.max.y) - box.min.y,
+                 dz = double(box.max.z) - box.min.z;
+    return dx * dy + dy * dz + dz * dx;
+}
+
+/// Area-weighted count of both sides, the part of the SAH cost that a split changes.
+double weighted_cost(const std::vector<bvh::Aabb<float>>& left, const std::vector<bvh::Aabb<float>>& right) {
+    return half_area_of(left) * double(left.size()) + half_area_of(right) * double(right.size());
+}
+
+/// The least weighted_cost over every plane between `bins` equal centroid bins on each axis
+/// (bins computed in double from the centroid box), skipping planes with an empty side.
+double best_plane_cost(const std::vector<Ref>& refs, const bvh::Aabb<float>& centroid_box, std::size_t bins) {
+    double best = std::numeric_limits<double>::infinity();
+    for (int axis = 0; axis < 3; ++axis) {
+        const double low = centroid_box.min[axis], extent = double(centroid_box.max[axis]) - low;
+        if (!(extent > 0)) continue;
+        for (std::size_t plane = 1; plane < bins; ++plane) {
+            std::vector<bvh::Aabb<float>> left, right;
+            for (const Ref& ref : refs) {
+                const double bin = std::floor((double(ref.centroid[axis]) - low) / extent * double(bins));
+                (bin < double(plane) ? left : right).push_back(ref.bounds);
+            }
+            if (!left.empty() && !right.empty()) best = std::min(best, weighted_cost(left, right));
+        }
+    }
+    return best;
+}
+
+/// The weighted cost of the split the policy made of `refs` (its left side first).
+template <class Policy>
+std::optional<double> policy_cost(std::vector<Ref> refs, const bvh::BuildOptions& options) {
+    bvh::Aabb<float> bounds, centroids;
+    for (const Ref& ref : refs) bounds.extend(ref.bounds), centroids.extend(ref.centroid);
+    bvh::SplitTask<float> task{refs.data(), refs.data() + refs.size(), bounds, centroids, 0, 4, options};
+    const auto split = Policy{}(task);
+    if (!split) return std::nullopt;
+    REQUIRE(split->left_count > 0);
+    REQUIRE(split->left_count < refs.size());
+    std::vector<bvh::Aabb<float>> left, right;
+    for (std::size_t i = 0; i < refs.size(); ++i) (i < split->left_count ? left : right).push_back(refs[i].bounds);
+    return weighted_cost(left, right);
+}
+
+std::vector<Ref> refs_of(const std::vector<bvh::Triangle<float>>& triangles) {
+    std::vector<Ref> refs;
+    for (std::uint32_t i = 0; i < triangles.size(); ++i)
+        refs.push_back({triangles[i].bounds(), triangles[i].centroid(), i});
+    return refs;
+}
+
+}  // namespace
+
+TEST_CASE("binned SAH takes the cheapest bin plane, with twice the bins above large_node", "[policy][binned]") {
+    using Policy = bvh::BinnedSahSplit<16>;
+    static_assert(Policy::bin_count == 16 && Policy::large_node_bin_count == 32);
+    const bvh::BuildOptions options;
+    std::size_t finer_wins = 0;  // large nodes whose best 32-bin plane beats every 16-bin one
+    for (const std::size_t n : {std::size_t(40), std::size_t(100), Policy::large_node, Policy::large_node + 1,
+                                std::size_t(700), std::size_t(3000)}) {
+        for (std::uint32_t seed = 1; seed <= 6; ++seed) {
+            CAPTURE(n, seed);
+            const std::vector<Ref> refs = refs_of(bvh_support::random_soup<float>(n, seed, 1.0, 0.3));
+            bvh::Aabb<float> centroids;
+            for (const Ref& ref : refs) centroids.extend(ref.centroid);
+            const std::size_t bins = n > Policy::large_node ? 32 : 16;
+            const double expected = best_plane_cost(refs, centroids, bins);
+            const std::optional<double> chosen = policy_cost<Policy>(refs, options);
+            REQUIRE(chosen);
+            // Both costs come from the same float boxes, summed in double; the tolerance is
+            // for that rounding only (the float and double bins agree off the boundaries).
+            CHECK(*chosen == Approx(expected).epsilon(1e-9));
+            if (bins == 32 && expected < best_plane_cost(refs, centroids, 16) * (1 - 1e-6)) ++finer_wins;
+        }
+    }
+    // Otherwise the check above could not tell 32 bins from 16 on the large nodes.
+    CHECK(finer_wins >= 3);
+}
+
+TEST_CASE("binned SAH with equal bin counts ignores the node size", "[policy][binned]") {
+    const bvh::BuildOptions options;
+    for (std::uint32_t seed = 1; seed <= 4; ++seed) {
+        const std::vector<Ref> refs = refs_of(bvh_support::random_soup<float>(1000, seed, 1.0, 0.3));
+        bvh::Aabb<float> centroids;
+        for (const Ref& ref : refs) centroids.extend(ref.centroid);
+        const std::optional<double> chosen = policy_cost<bvh::BinnedSahSplit<16, 16>>(refs, options);
+        REQUIRE(chosen);
+        CHECK(*chosen == Approx(best_plane_cost(refs, centroids, 16)).epsilon(1e-9));
+    }
+}
