@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <optional>
+#include <type_traits>
 #include <utility>
 
 #include "bvh/config.hpp"
@@ -52,6 +53,26 @@ struct WatertightRay {
         return e1y * e2z == e1z * e2y && e1z * e2x == e1x * e2z && e1x * e2y == e1y * e2x;
     }
 
+    /// a * b - c * d in double, such that swapping the two products negates the result exactly:
+    /// the two triangles of a shared edge evaluate it with its vertices swapped, and opposite
+    /// signs there are what makes the test watertight. For float vertices the products are
+    /// exact in double, so any evaluation is. For double vertices on a machine with fused
+    /// multiply-add, compilers fuse one product into the subtraction (g++ by default, clang
+    /// within an expression), leaving the other rounded: the two triangles would then round
+    /// differently and a ray through the edge could miss both (seen with -march=native). There
+    /// each product is split into its rounded value and its exact error, and swapping the
+    /// products swaps and negates every term.
+    static BVH_ALWAYS_INLINE double edge_function(T a, T b, T c, T d) {
+#if defined(FP_FAST_FMA) || defined(__FP_FAST_FMA)
+        if constexpr (std::is_same_v<T, double>) {
+            const double ab = a * b, cd = c * d;
+            const double ab_error = std::fma(a, b, -ab), cd_error = std::fma(c, d, -cd);
+            return (ab - cd) + (ab_error - cd_error);
+        }
+#endif
+        return double(a) * double(b) - double(c) * double(d);
+    }
+
     BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
         using W = double;  // wide type; for T = double it is T itself
         // Indexed loads straight from the vertices: a Vec3 temporary indexed by kx spilled to
@@ -60,9 +81,9 @@ struct WatertightRay {
         const T ax = (component(p0, kx) - origin_x) - shear_x * akz, ay = (component(p0, ky) - origin_y) - shear_y * akz;
         const T bx = (component(p1, kx) - origin_x) - shear_x * bkz, by = (component(p1, ky) - origin_y) - shear_y * bkz;
         const T cx = (component(p2, kx) - origin_x) - shear_x * ckz, cy = (component(p2, ky) - origin_y) - shear_y * ckz;
-        const W u = W(cx) * W(by) - W(cy) * W(bx);
-        const W v = W(ax) * W(cy) - W(ay) * W(cx);
-        const W w = W(bx) * W(ay) - W(by) * W(ax);
+        const W u = edge_function(cx, by, cy, bx);
+        const W v = edge_function(ax, cy, ay, cx);
+        const W w = edge_function(bx, ay, by, ax);
         if ((u < 0 || v < 0 || w < 0) && (u > 0 || v > 0 || w > 0)) return std::nullopt;
         const W det = u + v + w;
         if (det == 0 || std::isnan(det)) return std::nullopt;

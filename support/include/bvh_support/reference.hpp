@@ -186,7 +186,8 @@ public:
 
     /// Compares a library closest hit with the reference answer `ref` for `ray`, allowing
     /// `tolerance` world units of error. A disagreement is excused only when ref.margin() is
-    /// below the tolerance and the library's triangle is itself a near hit at its t.
+    /// below the tolerance and the library's triangle is itself a near hit at its t, no
+    /// further than the nearest (or, when the nearest lies at tmin, the nearest after it).
     Verdict judge(const bvh::Ray<T>& ray, const ReferenceHit& ref, const std::optional<bvh::Hit<T>>& hit,
                   Wide tolerance) const {
         const Prepared r(ray, cull_);
@@ -200,8 +201,13 @@ public:
         const bool ambiguous = ref.margin() < tolerance;
         if (hit && hit->primitive < triangles_.size()) {
             const Candidate c = test(r, hit->primitive);
-            const bool plausible = c.margin > -tolerance && t_ok(c.t, Wide(hit->t), c.cosine) &&
-                                   (!ref.hit || (c.t - ref.t) * r.length <= tolerance / std::max(c.cosine, Wide(1e-4)));
+            const Wide slack = tolerance / std::max(c.cosine, Wide(1e-4));
+            bool nearest = !ref.hit || (c.t - ref.t) * r.length <= slack;
+            // A nearest hit within the tolerance of tmin is as good as behind the ray's start:
+            // then the nearest hit beyond that is a right answer too.
+            if (!nearest && (ref.t - r.tmin) * r.length < tolerance)
+                nearest = (c.t - nearest_hit_from(r, r.tmin + tolerance / r.length)) * r.length <= slack;
+            const bool plausible = c.margin > -tolerance && t_ok(c.t, Wide(hit->t), c.cosine) && nearest;
             if (ambiguous && plausible) return Verdict::excused;
         } else if (ambiguous) {
             return Verdict::excused;
@@ -325,6 +331,17 @@ private:
         result.margin = margin;
         result.hit = margin >= 0;
         return result;
+    }
+
+    /// The smallest t >= from of any triangle hit (infinity if none).
+    Wide nearest_hit_from(const Prepared& r, Wide from) const {
+        Wide nearest = std::numeric_limits<Wide>::infinity();
+        for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
+            if (!near(r, boxes_[i])) continue;
+            const Candidate c = test(r, i);
+            if (c.hit && c.t >= from) nearest = std::min(nearest, c.t);
+        }
+        return nearest;
     }
 
     std::vector<bvh::Triangle<T>> triangles_;
