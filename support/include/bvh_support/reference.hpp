@@ -187,7 +187,7 @@ public:
     /// Compares a library closest hit with the reference answer `ref` for `ray`, allowing
     /// `tolerance` world units of error. A disagreement is excused only when ref.margin() is
     /// below the tolerance and the library's triangle is itself a near hit at its t, no
-    /// further than the nearest (or, when the nearest lies at tmin, the nearest after it).
+    /// further than the nearest hit or than the nearest one that has a margin of `tolerance`.
     Verdict judge(const bvh::Ray<T>& ray, const ReferenceHit& ref, const std::optional<bvh::Hit<T>>& hit,
                   Wide tolerance) const {
         const Prepared r(ray, cull_);
@@ -203,10 +203,9 @@ public:
             const Candidate c = test(r, hit->primitive);
             const Wide slack = tolerance / std::max(c.cosine, Wide(1e-4));
             bool nearest = !ref.hit || (c.t - ref.t) * r.length <= slack;
-            // A nearest hit within the tolerance of tmin is as good as behind the ray's start:
-            // then the nearest hit beyond that is a right answer too.
-            if (!nearest && (ref.t - r.tmin) * r.length < tolerance)
-                nearest = (c.t - nearest_hit_from(r, r.tmin + tolerance / r.length)) * r.length <= slack;
+            // Hits closer than the tolerance to an edge or to tmin may be missed by an error
+            // within it: then the nearest of the other hits is a right answer too.
+            if (!nearest) nearest = (c.t - nearest_robust_hit(r, tolerance)) * r.length <= slack;
             const bool plausible = c.margin > -tolerance && t_ok(c.t, Wide(hit->t), c.cosine) && nearest;
             if (ambiguous && plausible) return Verdict::excused;
         } else if (ambiguous) {
@@ -333,13 +332,14 @@ private:
         return result;
     }
 
-    /// The smallest t >= from of any triangle hit (infinity if none).
-    Wide nearest_hit_from(const Prepared& r, Wide from) const {
+    /// The smallest t of the triangles hit with a margin of at least `tolerance` (infinity if
+    /// none): hits that no error within the tolerance can lose.
+    Wide nearest_robust_hit(const Prepared& r, Wide tolerance) const {
         Wide nearest = std::numeric_limits<Wide>::infinity();
         for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
             if (!near(r, boxes_[i])) continue;
             const Candidate c = test(r, i);
-            if (c.hit && c.t >= from) nearest = std::min(nearest, c.t);
+            if (c.hit && c.margin >= tolerance) nearest = std::min(nearest, c.t);
         }
         return nearest;
     }
