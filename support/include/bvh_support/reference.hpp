@@ -186,8 +186,9 @@ public:
 
     /// Compares a library closest hit with the reference answer `ref` for `ray`, allowing
     /// `tolerance` world units of error. A disagreement is excused only when ref.margin() is
-    /// below the tolerance and the library's triangle is itself a near hit at its t, no
-    /// further than the nearest hit or than the nearest one that has a margin of `tolerance`.
+    /// below the tolerance and the library's triangle is itself a near hit at its t, and every
+    /// reference hit it skipped could be lost to such an error (see nearest_unlosable_hit); a
+    /// library miss likewise only when every reference hit could be lost.
     Verdict judge(const bvh::Ray<T>& ray, const ReferenceHit& ref, const std::optional<bvh::Hit<T>>& hit,
                   Wide tolerance) const {
         const Prepared r(ray, cull_);
@@ -203,12 +204,10 @@ public:
             const Candidate c = test(r, hit->primitive);
             const Wide slack = tolerance / std::max(c.cosine, Wide(1e-4));
             bool nearest = !ref.hit || (c.t - ref.t) * r.length <= slack;
-            // Hits closer than the tolerance to an edge or to tmin may be missed by an error
-            // within it: then the nearest of the other hits is a right answer too.
-            if (!nearest) nearest = (c.t - nearest_robust_hit(r, tolerance)) * r.length <= slack;
+            if (!nearest && ambiguous) nearest = (c.t - nearest_unlosable_hit(r, tolerance)) * r.length <= slack;
             const bool plausible = c.margin > -tolerance && t_ok(c.t, Wide(hit->t), c.cosine) && nearest;
             if (ambiguous && plausible) return Verdict::excused;
-        } else if (ambiguous) {
+        } else if (!hit && ambiguous && std::isinf(nearest_unlosable_hit(r, tolerance))) {
             return Verdict::excused;
         }
         if (ref.hit && !hit) return Verdict::missed;
@@ -332,14 +331,27 @@ private:
         return result;
     }
 
-    /// The smallest t of the triangles hit with a margin of at least `tolerance` (infinity if
-    /// none): hits that no error within the tolerance can lose.
-    Wide nearest_robust_hit(const Prepared& r, Wide tolerance) const {
+    /// The smallest t of the reference hits that no error within `tolerance` can lose
+    /// (infinity if none). A hit can be lost when it lies within the tolerance of tmin (a ray
+    /// starting just past it), or within the tolerance of an edge where no other triangle
+    /// comes as close at that t: across a shared edge a ray moved off one triangle falls on
+    /// the other, so skipping both is a crack, not rounding.
+    Wide nearest_unlosable_hit(const Prepared& r, Wide tolerance) const {
+        std::vector<Candidate> candidates;
+        for (std::uint32_t i = 0; i < triangles_.size(); ++i)
+            if (near(r, boxes_[i])) candidates.push_back(test(r, i));
         Wide nearest = std::numeric_limits<Wide>::infinity();
-        for (std::uint32_t i = 0; i < triangles_.size(); ++i) {
-            if (!near(r, boxes_[i])) continue;
-            const Candidate c = test(r, i);
-            if (c.hit && c.margin >= tolerance) nearest = std::min(nearest, c.t);
+        for (const Candidate& h : candidates) {
+            if (!h.hit) continue;
+            bool losable = (h.t - r.tmin) * r.length < tolerance;
+            if (!losable && h.margin < tolerance) {
+                const Wide slack = tolerance / std::max(h.cosine, Wide(1e-4));
+                losable = std::none_of(candidates.begin(), candidates.end(), [&](const Candidate& other) {
+                    return other.index != h.index && std::fabs(other.margin) < tolerance &&
+                           std::fabs(other.t - h.t) * r.length <= slack;
+                });
+            }
+            if (!losable) nearest = std::min(nearest, h.t);
         }
         return nearest;
     }
