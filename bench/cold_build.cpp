@@ -44,7 +44,7 @@ int main(int argc, char** argv) try {
     options.threads = argc > 2 ? std::stoul(argv[2]) : 1;
     const int builds = argc > 3 ? std::stoi(argv[3]) : 4;
     const bool rebuild = argc > 4 && std::string(argv[4]) == "rebuild";
-    std::printf("%s: %zu triangles, %zu thread(s), default tree (binned SAH 16, leaf 4), %s\n", argv[1],
+    std::printf("%s: %zu triangles, %zu thread(s), default tree (binned SAH 16/32 bins, leaf 4), %s\n", argv[1],
                 triangles.size(), options.threads, rebuild ? "one tree rebuilt" : "a new tree each time");
     bvh::Bvh<bvh::Triangle<float>> kept;  // rebuild: built once, then rebuilt in its storage
     for (int k = 0; k < builds; ++k) {

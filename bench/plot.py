@@ -379,7 +379,7 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
     if machine:
         lines += ["```", machine.strip(), f"flags: {context.get('bvh_bench_flags', '?')}",
                   f"embree: {context.get('bvh_bench_embree', '?')}", "```", ""]
-    lines += ["## Headline: default tree (binned SAH 16 bins, leaf 4, float, watertight) vs Embree 3 medium", "",
+    lines += ["## Headline: default tree (binned SAH 16 bins, 32 above 128 primitives, leaf 4, float, watertight) vs Embree 3 medium", "",
               "Ratios > 1: ours is faster (throughput) — for build, ours/Embree time (< 1: ours faster).", ""]
     head = ["scene", "tris", "build ms 1t", "Embree ms 1t", "build ratio", "rebuild ms 1t"]
     for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
@@ -396,7 +396,7 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
             line += [num(r.get(f"{q}_mrays_1t")), num(r.get(f"{q}_vs_embree_medium_1t"), 2)]
         body.append(line)
     lines += [md_table(head, body), ""]
-    lines += ["## Targets of the performance issue (default tree: binned SAH 16, leaf 4, float)", "",
+    lines += ["## Targets of the performance issue (default tree: binned SAH 16/32 bins, leaf 4, float)", "",
               "Trace ratios: our Mrays/s over Embree MEDIUM's; build ratios: our time over Embree's; "
               "the build-time exponent is shown beside that of N log N over the same sizes.", ""]
     lines += [md_table(["target", "scene", "measured", "goal", "met"], targets(rows, exponents, all_threads)), ""]

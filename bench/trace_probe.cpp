@@ -93,10 +93,10 @@ int main(int argc, char** argv) try {
     const bench::EmbreeDevice device("threads=1");
     bench::EmbreeScene embree(device, triangles, RTC_BUILD_QUALITY_MEDIUM);
     embree.commit();
-    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16, leaf 4) vs Embree MEDIUM\n",
+    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16/32 bins, leaf 4) vs Embree MEDIUM\n",
                 argv[1], triangles.size(), side, side, repetitions);
 #else
-    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16, leaf 4); no Embree\n", argv[1],
+    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16/32 bins, leaf 4); no Embree\n", argv[1],
                 triangles.size(), side, side, repetitions);
 #endif
     for (int set = 0; set < 4; ++set) {

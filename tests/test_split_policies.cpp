@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <vector>
@@ -87,9 +88,9 @@ TEST_CASE("binned SAH takes the cheapest bin plane, with twice the bins above la
             const double expected = best_plane_cost(refs, centroids, bins);
             const std::optional<double> chosen = policy_cost<Policy>(refs, options);
             REQUIRE(chosen);
-            // Both costs come from the same float boxes, summed in double; the tolerance is
-            // for that rounding only (the float and double bins agree off the boundaries).
-            CHECK(*chosen == Approx(expected).epsilon(1e-9));
+            // Both costs come from the same float boxes; the policy compares planes by areas
+            // it rounds to float precision, so a near tie may go either way within that.
+            CHECK(*chosen == Approx(expected).epsilon(1e-6));
             if (bins == 32 && expected < best_plane_cost(refs, centroids, 16) * (1 - 1e-6)) ++finer_wins;
         }
     }
@@ -105,6 +106,6 @@ TEST_CASE("binned SAH with equal bin counts ignores the node size", "[policy][bi
         for (const Ref& ref : refs) centroids.extend(ref.centroid);
         const std::optional<double> chosen = policy_cost<bvh::BinnedSahSplit<16, 16>>(refs, options);
         REQUIRE(chosen);
-        CHECK(*chosen == Approx(best_plane_cost(refs, centroids, 16)).epsilon(1e-9));
+        CHECK(*chosen == Approx(best_plane_cost(refs, centroids, 16)).epsilon(1e-6));
     }
 }

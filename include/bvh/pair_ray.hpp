@@ -80,8 +80,8 @@ struct PairRay<float> {
 #if defined(__AVX__)
     /// Per axis, the lane order that turns the stored [min 0, min 1, max 0, max 1] into
     /// [near 0, near 1, far 0, far 1]: one aligned load and one in-register permutation
-    /// instead of two loads at offsets held in registers (shadow rays 5 % faster, bunny and
-    /// armadillo).
+    /// instead of two loads at offsets held in registers (5 % less time per shadow ray, bunny
+    /// and armadillo).
     __m128i order_x, order_y, order_z;
 #endif
     float tmin, tmax;

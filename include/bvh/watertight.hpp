@@ -65,6 +65,7 @@ struct WatertightRay {
     static BVH_ALWAYS_INLINE double edge_function(T a, T b, T c, T d) {
 #if defined(FP_FAST_FMA) || defined(__FP_FAST_FMA)
         if constexpr (std::is_same_v<T, double>) {
+            // ab and cd also feed the fma calls, so the compiler cannot fuse them into ab - cd.
             const double ab = a * b, cd = c * d;
             const double ab_error = std::fma(a, b, -ab), cd_error = std::fma(c, d, -cd);
             return (ab - cd) + (ab_error - cd_error);
@@ -86,7 +87,7 @@ struct WatertightRay {
         const W w = edge_function(bx, ay, by, ax);
         // Outside when the signs differ; det 0 or NaN is no hit either. One branch, not six:
         // whether a ray passes a triangle is unpredictable, and each short-circuit test was a
-        // branch of its own (bunny: shadow rays 11 %, incoherent 8 % faster).
+        // branch of its own (bunny: 11 % less time per shadow ray, 8 % per incoherent one).
         const bool negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
         const W det = u + v + w;
         if ((negative & positive) | !((det > 0) | (det < 0))) return std::nullopt;
