@@ -85,7 +85,10 @@ struct PairRay<float> {
     __m128i order_x, order_y, order_z;
 #endif
     float tmin, tmax;
-    int near_x, near_y, near_z, far_x, far_y, far_z;
+    int near_x, near_y, near_z;
+#if !defined(__AVX__)
+    int far_x, far_y, far_z;  ///< 2 - near: the far planes' lane offsets
+#endif
     bool signed_exits;  ///< tmin < 0: exits may be negative and are padded one by one
 
     explicit PairRay(const Ray<float>& ray) : tmin(ray.tmin), tmax(ray.tmax), signed_exits(ray.tmin < 0) {
@@ -98,8 +101,9 @@ struct PairRay<float> {
         near_x = std::signbit(inverse.x) ? 2 : 0;
         near_y = std::signbit(inverse.y) ? 2 : 0;
         near_z = std::signbit(inverse.z) ? 2 : 0;
+#if !defined(__AVX__)
         far_x = 2 - near_x, far_y = 2 - near_y, far_z = 2 - near_z;
-#if defined(__AVX__)
+#else
         // Lane i reads lane i ^ near: near = 2 swaps the min and max halves.
         const __m128i lanes = _mm_setr_epi32(0, 1, 2, 3);
         order_x = _mm_xor_si128(lanes, _mm_set1_epi32(near_x));
