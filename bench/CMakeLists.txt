@@ -34,6 +34,10 @@ if(BVH_BENCH_NATIVE)
     target_compile_options(bvh_trace_probe PRIVATE -march=native)
 endif()
 
+# Steps per ray of the binary walk against the same tree collapsed to 4 and 8 wide.
+add_executable(bvh_wide_steps wide_steps.cpp)
+target_link_libraries(bvh_wide_steps PRIVATE bvh_support)
+
 if(embree_FOUND)
     message(STATUS "bvh_bench: Embree ${embree_VERSION} found, measuring it beside our trees")
     target_link_libraries(bvh_bench PRIVATE embree)

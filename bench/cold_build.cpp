@@ -1,6 +1,6 @@
 // bvh_cold_build: the first builds of a fresh process, with their page faults.
 //
-//   bvh_cold_build <mesh.off | soupN> [threads] [builds] [new | rebuild]
+//   bvh_cold_build <mesh.off | soupN | instanced16:mesh.off> [threads] [builds] [new | rebuild]
 //
 // Google Benchmark repeats a build until its time settles, by when the allocator hands back
 // memory the previous build already touched. A program builds its tree once, on memory the
@@ -36,7 +36,7 @@ long minor_faults() {
 int main(int argc, char** argv) try {
     const bool usage_ok = argc >= 2 && (argc < 5 || std::string(argv[4]) == "new" || std::string(argv[4]) == "rebuild");
     if (!usage_ok) {
-        std::fprintf(stderr, "usage: %s <mesh.off | soupN> [threads] [builds] [new | rebuild]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s <mesh.off | soupN | instanced16:mesh.off> [threads] [builds] [new | rebuild]\n", argv[0]);
         return 2;
     }
     const std::vector<bvh::Triangle<float>> triangles = bench::load_scene_arg(argv[1]);

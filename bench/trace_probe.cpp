@@ -1,6 +1,6 @@
 // bvh_trace_probe: one-thread trace speed of the default tree beside Embree, for any scene.
 //
-//   bvh_trace_probe <mesh.off | soupN> [side] [repetitions]
+//   bvh_trace_probe <mesh.off | soupN | instanced16:mesh.off> [side] [repetitions]
 //
 // The benchmark's ray sets (side x side primary and incoherent rays, 128 x 128 by default as
 // in the bench, and shadow rays from the primary hits), traced by closest_hit / any_hit, ours
@@ -66,7 +66,7 @@ std::size_t trace_any(const Tree& tree, const Rays& rays) {
 
 int main(int argc, char** argv) try {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: %s <mesh.off | soupN> [side] [repetitions]\n", argv[0]);
+        std::fprintf(stderr, "usage: %s <mesh.off | soupN | instanced16:mesh.off> [side] [repetitions]\n", argv[0]);
         return 2;
     }
     const std::vector<bvh::Triangle<float>> triangles = bench::load_scene_arg(argv[1]);

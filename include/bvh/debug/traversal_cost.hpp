@@ -47,7 +47,7 @@ CountedHit<typename Tree::Scalar> closest_hit_counted(const Tree& tree, const Ra
             ++result.nodes_visited;
             return box_ray.intersect(box, entry);
         }
-        T cutoff() const { return box_ray.tmax; }
+        T cutoff() const { return BoxRay<T>::padded_far(box_ray.tmax); }  // as Bvh's own walk
         bool leaf(const P& primitive, std::uint32_t id) {
             ++result.primitives_tested;
             auto hit = primitive.intersect(prepared);
