@@ -45,17 +45,9 @@ void prepare(Scene& s) {
     s.triangles_double.reserve(s.triangles.size());
     for (const auto& t : s.triangles)
         s.triangles_double.push_back({bvh::Vec3<double>(t.p0), bvh::Vec3<double>(t.p1), bvh::Vec3<double>(t.p2)});
-    const bvh::Aabb<float> box = bvh_support::bounds_of(s.triangles);
-    const std::size_t side = options().image_size;
-    auto& primary = s.rays[int(RaySet::primary)];
-    primary = camera_rays(box, side, side);
-    s.rays[int(RaySet::incoherent)] = bvh_support::rays_from_shell(box, side * side, 20261212u);
     // Shadow rays start where the primary rays hit (found with the default tree).
-    const bvh::Bvh<bvh::Triangle<float>> tree(s.triangles);
-    std::vector<bvh::Vec3<float>> hit_points;
-    for (const auto& ray : primary)
-        if (const auto hit = tree.closest_hit(ray)) hit_points.push_back(ray.origin + hit->t * ray.direction);
-    s.rays[int(RaySet::shadow)] = shadow_rays(hit_points, light_position(box));
+    s.rays = ray_sets(bvh::Bvh<bvh::Triangle<float>>(s.triangles), options().image_size);
+    const auto& primary = s.rays[int(RaySet::primary)];
     for (int set = 0; set < 3; ++set) s.rays_double[set] = widen(s.rays[set]);
     const std::size_t half = options().error_rays / 2;
     s.error_rays = spread(primary, half);

@@ -5,6 +5,7 @@
 /// from the primary hit points to a point light.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstddef>
 #include <vector>
@@ -13,6 +14,7 @@
 
 #include <bvh/aabb.hpp>
 #include <bvh/ray.hpp>
+#include <bvh_support/scenes.hpp>
 
 namespace bench {
 
@@ -76,6 +78,22 @@ inline std::vector<bvh::Ray<double>> widen(const std::vector<bvh::Ray<float>>& r
     for (const auto& r : rays)
         result.push_back({bvh::Vec3<double>(r.origin), bvh::Vec3<double>(r.direction), double(r.tmin), double(r.tmax)});
     return result;
+}
+
+/// The three sets for the scene of `tree` (a float tree): side x side primary rays, as many
+/// incoherent ones, and one shadow ray per primary hit, the hits found with `tree`; in the
+/// order primary, incoherent, shadow.
+template <class Tree>
+std::array<std::vector<bvh::Ray<float>>, 3> ray_sets(const Tree& tree, std::size_t side) {
+    const bvh::Aabb<float> box = tree.bounds();
+    std::array<std::vector<bvh::Ray<float>>, 3> sets;
+    sets[0] = camera_rays(box, side, side);
+    sets[1] = bvh_support::rays_from_shell(box, side * side, 20261212u);
+    std::vector<bvh::Vec3<float>> hit_points;
+    for (const auto& ray : sets[0])
+        if (const auto hit = tree.closest_hit(ray)) hit_points.push_back(ray.origin + hit->t * ray.direction);
+    sets[2] = shadow_rays(hit_points, light_position(box));
+    return sets;
 }
 
 }  // namespace bench

@@ -75,15 +75,9 @@ int main(int argc, char** argv) try {
     bvh::BuildOptions options;
     options.threads = 1;
     const bvh::Bvh<bvh::Triangle<float>> tree(triangles, options);
-    const bvh::Aabb<float> box = tree.bounds();
 
-    Rays sets[4];
-    sets[0] = bench::camera_rays(box, side, side);
-    sets[1] = bvh_support::rays_from_shell(box, side * side, 20261212u);
-    std::vector<bvh::Vec3<float>> hit_points;
-    for (const auto& ray : sets[0])
-        if (const auto hit = tree.closest_hit(ray)) hit_points.push_back(ray.origin + hit->t * ray.direction);
-    sets[2] = bench::shadow_rays(hit_points, bench::light_position(box));
+    const auto bench_sets = bench::ray_sets(tree, side);
+    Rays sets[4] = {bench_sets[0], bench_sets[1], bench_sets[2], bench_sets[1]};
     sets[3] = sets[1];
     for (auto& ray : sets[3]) ray.direction = -ray.direction;  // from outside, away from the scene
     const char* names[4] = {"primary closest", "incoherent closest", "shadow any", "root miss closest"};

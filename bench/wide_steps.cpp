@@ -3,26 +3,27 @@
 //
 //   bvh_wide_steps <mesh.off | soupN | instanced16:mesh.off> [side]
 //
-// A binary walk is a chain of dependent steps: each pair of boxes must be loaded and tested
-// before the next one's address is known. Embree's BVH8 tests up to 8 boxes per step. To see
+// A binary walk is a chain of dependent steps: which pair to load next is known only once
+// this pair's boxes are tested. Embree's BVH8 tests up to 8 boxes per step. To see
 // how many steps that saves on our rays and scenes, this collapses the default tree (binned
 // SAH, leaf 4): every binary node at a depth divisible by L becomes a wide node whose
 // children are its descendants L levels down (up to 2^L of them, fewer where leaves come
 // first), L = 2 for 4-wide and 3 for 8-wide. A ray steps into a wide node when our walk
-// tests any pair inside it, so the wide counts are what the same walk would cost in node
-// loads on the collapsed tree. Embree's own builder makes different wide nodes; this is an
-// estimate of the step ratio, not of Embree's counts.
+// tests any pair inside it. That approximates a wide walk over the collapsed tree (which
+// would sort up to 8 children and cull in its own order), and Embree's builder makes other
+// wide nodes: an estimate of the step ratio, not of Embree's counts.
 //
 // The ray sets are the bench's (side x side primary and incoherent rays, shadow rays from
 // the primary hits; 128 by default). The walk here mirrors Bvh::traverse_nodes over nodes()
-// (same order, ties, cut-offs and early exit of any-hit); each closest-hit ray's box tests
-// are checked against the library's own count (debug/traversal_cost.hpp), and a mismatch is
-// reported and fails the run.
+// (same order, ties, cut-offs and early exit of any-hit); each closest-hit ray's box and
+// triangle tests are checked against the library's counting walk (debug/traversal_cost.hpp),
+// and a mismatch is reported and fails the run.
 
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
 #include <exception>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,6 @@
 namespace {
 
 using Tree = bvh::Bvh<bvh::Triangle<float>>;
-using Rays = std::vector<bvh::Ray<float>>;
 
 /// Per ray, what the walk did.
 struct Steps {
@@ -48,16 +48,18 @@ struct Steps {
 
 class WideSteps {
 public:
-    explicit WideSteps(const Tree& tree) : tree_(tree), root4_(tree.nodes().size()), root8_(tree.nodes().size()) {
+    explicit WideSteps(const Tree& tree)
+        : tree_(tree), wide4_head_(tree.nodes().size()), wide8_head_(tree.nodes().size()) {
         const auto& nodes = tree.nodes();
         std::vector<std::uint32_t> depth(nodes.size(), 0);
-        for (std::uint32_t n = 0; n < nodes.size(); ++n) {  // parents come before children
-            if (n == 0) root4_[n] = root8_[n] = 0;
+        for (std::uint32_t n = 0; n < nodes.size(); ++n) {
             if (nodes[n].is_leaf()) continue;
+            // One pass works because the builder stores parents before children.
+            if (nodes[n].index <= n) throw std::runtime_error("a child comes before its parent in nodes()");
             for (std::uint32_t c = nodes[n].index; c < nodes[n].index + 2; ++c) {
                 depth[c] = depth[n] + 1;
-                root4_[c] = depth[c] % 2 == 0 ? c : root4_[n];
-                root8_[c] = depth[c] % 3 == 0 ? c : root8_[n];
+                wide4_head_[c] = depth[c] % 2 == 0 ? c : wide4_head_[n];
+                wide8_head_[c] = depth[c] % 3 == 0 ? c : wide8_head_[n];
             }
         }
     }
@@ -76,8 +78,9 @@ public:
         };
         std::vector<Pending> stack;
         float key = 0;
+        if (nodes.empty() || !bvh::is_valid(ray)) return steps;  // as traverse(): nothing visited
         ++steps.box_tests;
-        if (nodes.empty() || !box_ray.intersect(nodes[0].bounds, key)) return steps;
+        if (!box_ray.intersect(nodes[0].bounds, key)) return steps;
         std::uint32_t current = 0;
         for (;;) {
             const bvh::BvhNode<float>& node = nodes[current];
@@ -95,8 +98,8 @@ public:
             } else {
                 ++steps.pairs;
                 steps.box_tests += 2;
-                seen4.push_back(root4_[current]);
-                seen8.push_back(root8_[current]);
+                seen4.push_back(wide4_head_[current]);
+                seen8.push_back(wide8_head_[current]);
                 const std::uint32_t left = node.index, right = node.index + 1;
                 float keys[2];
                 const bool hit_left = box_ray.intersect(nodes[left].bounds, keys[0]);
@@ -131,7 +134,7 @@ private:
     }
 
     const Tree& tree_;
-    std::vector<std::uint32_t> root4_, root8_;  ///< per node: the node heading its wide node
+    std::vector<std::uint32_t> wide4_head_, wide8_head_;  ///< per node: the node heading its wide node
 };
 
 }  // namespace
@@ -146,15 +149,8 @@ int main(int argc, char** argv) try {
     bvh::BuildOptions options;
     options.threads = 1;
     const Tree tree(triangles, options);
-    const bvh::Aabb<float> box = tree.bounds();
 
-    Rays sets[3];
-    sets[0] = bench::camera_rays(box, side, side);
-    sets[1] = bvh_support::rays_from_shell(box, side * side, 20261212u);
-    std::vector<bvh::Vec3<float>> hit_points;
-    for (const auto& ray : sets[0])
-        if (const auto hit = tree.closest_hit(ray)) hit_points.push_back(ray.origin + hit->t * ray.direction);
-    sets[2] = bench::shadow_rays(hit_points, bench::light_position(box));
+    const auto sets = bench::ray_sets(tree, side);
     const char* names[3] = {"primary closest", "incoherent closest", "shadow any"};
 
     std::printf("%s: %zu triangles, %zu nodes, per ray (means): steps of the binary walk and of the same tree "
@@ -165,9 +161,13 @@ int main(int argc, char** argv) try {
     for (int set = 0; set < 3; ++set) {
         const bool any = set == 2;
         Steps sum;
+        if (sets[set].empty()) continue;  // no primary hit, no shadow rays
         for (const auto& ray : sets[set]) {
             const Steps steps = counter.walk(ray, any);
-            if (!any && steps.box_tests != bvh::debug::closest_hit_counted(tree, ray).nodes_visited) ++mismatches;
+            if (!any) {
+                const auto library = bvh::debug::closest_hit_counted(tree, ray);
+                mismatches += steps.box_tests != library.nodes_visited || steps.triangles != library.primitives_tested;
+            }
             sum.pairs += steps.pairs;
             sum.wide4 += steps.wide4;
             sum.wide8 += steps.wide8;

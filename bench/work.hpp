@@ -37,7 +37,7 @@ Work count_work(const Tree& tree, const std::vector<bvh::Ray<Scalar>>& rays, boo
             ++boxes;
             return box_ray.intersect(box, entry);
         }
-        Scalar cutoff() const { return ray.tmax; }
+        Scalar cutoff() const { return bvh::BoxRay<Scalar>::padded_far(ray.tmax); }  // as the tree's walk
         bool leaf(const Primitive& primitive, std::uint32_t) {
             ++primitives;
             const auto found = primitive.intersect(ray);

@@ -26,8 +26,10 @@ struct CountedHit {
     std::size_t primitives_tested = 0;  ///< primitive intersection tests
 };
 
-/// Bvh::closest_hit(ray) walked through Bvh::traverse_nodes with counters. The walk is the
-/// tree's own (same order, same cut-offs), so the counts are those closest_hit incurs.
+/// Bvh::closest_hit(ray) walked through Bvh::traverse_nodes with counters: the same order
+/// and cut-offs, so the counts are those closest_hit incurs, except that boxes are tested
+/// one at a time (BoxRay) rather than in pairs (PairRay), which may decide a grazing ray
+/// differently (see tests/test_robust_pair.cpp).
 /// An invalid ray (see is_valid) visits nothing and counts zero.
 template <class Tree>
 CountedHit<typename Tree::Scalar> closest_hit_counted(const Tree& tree, const Ray<typename Tree::Scalar>& ray) {
