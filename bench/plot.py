@@ -278,6 +278,7 @@ def plot_errors(path, rows, scenes):
 def plot_scaling(path, scaling):
     fig, axes = plt.subplots(1, 2, figsize=(12, 4.5))
     exponents = {}
+    n_log_n_exponent = float("nan")
     for threads in sorted({s["threads"] for s in scaling}):
         for policy in POLICIES:
             pts = sorted((s["n"], s["build_ms"], s["bytes"]) for s in scaling
@@ -286,6 +287,8 @@ def plot_scaling(path, scaling):
                 continue
             k = fit_exponent([(n, t) for n, t, _ in pts])
             exponents[(policy, threads)] = k
+            if (policy, threads) == ("binned16", 1):  # what N log N alone fits at the same sizes
+                n_log_n_exponent = fit_exponent([(n, n * math.log(n)) for n, _, _ in pts])
             style = "-" if threads == 1 else ":"
             axes[0].plot([p[0] for p in pts], [p[1] for p in pts], style, marker=MARKERS[policy],
                          color=COLORS[policy], label=f"{policy}, {threads} thr: N^{k:.2f}")
@@ -304,7 +307,7 @@ def plot_scaling(path, scaling):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
-    return exponents
+    return exponents, n_log_n_exponent
 
 
 # The performance issue's targets, each checked per scene from the same run.
@@ -312,7 +315,7 @@ REAL_MESHES = ["bunny", "armadillo", "elephant", "fandisk"]
 MILLION_SCENES = ["instanced16", "soup1M"]
 
 
-def targets(rows, exponents, all_threads):
+def targets(rows, exponents, n_log_n_exponent, all_threads):
     """Rows of (target, scene, measured, goal, met) for the summary."""
     out = []
 
@@ -356,8 +359,8 @@ def targets(rows, exponents, all_threads):
             check("memory, x Embree", scene, r["bytes"] / e["bytes"], 1.0, False)
     k = exponents.get(("binned16", 1))
     if k is not None and not math.isnan(k):
-        # N log N alone fits 1.09 over 16k-1M; the rest is outgrowing the caches.
-        out.append(["build time exponent (binned, 1 thread, N >= 16k)", "soup", f"{k:.2f}", "N log N: 1.09", "shown"])
+        out.append(["build time exponent (binned, 1 thread, N >= 16k)", "soup", f"{k:.2f}",
+                    f"N log N: {n_log_n_exponent:.2f}", "shown"])
     return out
 
 
@@ -373,7 +376,7 @@ def num(v, digits=3):
     return f"{v:.{digits}g}"
 
 
-def summary(path, rows, scaling, exponents, context, machine, all_threads):
+def summary(path, rows, scaling, exponents, n_log_n_exponent, context, machine, all_threads):
     scenes = scenes_of(rows)
     lines = ["# bvh_bench results", ""]
     if machine:
@@ -399,7 +402,7 @@ def summary(path, rows, scaling, exponents, context, machine, all_threads):
     lines += ["## Targets of the performance issue (default tree: binned SAH 16/32 bins, leaf 4, float)", "",
               "Trace ratios: our Mrays/s over Embree MEDIUM's; build ratios: our time over Embree's; "
               "the build-time exponent is shown beside that of N log N over the same sizes.", ""]
-    lines += [md_table(["target", "scene", "measured", "goal", "met"], targets(rows, exponents, all_threads)), ""]
+    lines += [md_table(["target", "scene", "measured", "goal", "met"], targets(rows, exponents, n_log_n_exponent, all_threads)), ""]
     lines += [f"## All cores ({all_threads} threads), default tree vs Embree medium", ""]
     head = (["scene", "build ms", "Embree ms", "rebuild ms"] + [f"{q} Mrays/s" for q in QUERIES] +
             ["vs Embree (primary/incoherent/shadow)"])
@@ -473,12 +476,13 @@ def main():
     if scenes:
         plot_pareto(os.path.join(out, "pareto.png"), rows, scenes)
         plot_errors(os.path.join(out, "error_vs_time.png"), rows, scenes)
-    exponents = plot_scaling(os.path.join(out, "scaling.png"), scaling) if scaling else {}
+    exponents, n_log_n_exponent = (plot_scaling(os.path.join(out, "scaling.png"), scaling) if scaling
+                                   else ({}, float("nan")))
     machine = ""
     if os.path.exists(os.path.join(out, "machine.txt")):
         with open(os.path.join(out, "machine.txt")) as f:
             machine = f.read()
-    summary(os.path.join(out, "summary.md"), rows, scaling, exponents, context, machine, all_threads)
+    summary(os.path.join(out, "summary.md"), rows, scaling, exponents, n_log_n_exponent, context, machine, all_threads)
     print(f"wrote results.csv ({len(rows)} rows), scaling.csv, plots and summary.md to {out}")
 
 
