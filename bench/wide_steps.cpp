@@ -68,6 +68,7 @@ public:
     Steps walk(bvh::Ray<float> ray, bool any) const {
         const auto& nodes = tree_.nodes();
         Steps steps;
+        if (nodes.empty() || !bvh::is_valid(ray)) return steps;  // as traverse(): nothing visited
         bvh::BoxRay<float> box_ray(ray);
         bvh::WatertightRay<float> prepared(ray);
         float cut = bvh::BoxRay<float>::padded_far(ray.tmax);
@@ -78,7 +79,6 @@ public:
         };
         std::vector<Pending> stack;
         float key = 0;
-        if (nodes.empty() || !bvh::is_valid(ray)) return steps;  // as traverse(): nothing visited
         ++steps.box_tests;
         if (!box_ray.intersect(nodes[0].bounds, key)) return steps;
         std::uint32_t current = 0;
@@ -145,6 +145,7 @@ int main(int argc, char** argv) try {
         return 2;
     }
     const std::vector<bvh::Triangle<float>> triangles = bench::load_scene_arg(argv[1]);
+    if (triangles.empty()) throw std::invalid_argument(std::string("scene '") + argv[1] + "' has no triangles");
     const std::size_t side = argc > 2 ? std::stoul(argv[2]) : 128;
     bvh::BuildOptions options;
     options.threads = 1;
