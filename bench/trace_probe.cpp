@@ -78,7 +78,6 @@ int main(int argc, char** argv) try {
 
     const auto bench_sets = bench::ray_sets(tree, side);
     Rays sets[4] = {bench_sets[0], bench_sets[1], bench_sets[2], bench_sets[1]};
-    sets[3] = sets[1];
     for (auto& ray : sets[3]) ray.direction = -ray.direction;  // from outside, away from the scene
     const char* names[4] = {"primary closest", "incoherent closest", "shadow any", "root miss closest"};
     const bool any[4] = {false, false, true, false};
