@@ -30,7 +30,7 @@ run: deps configure
 	./scripts/run-default-scene.sh $(BUILD)
 
 bench: bench-deps configure
-	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_trace_probe bvh_wide_steps
+	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_trace_probe
 	./bench/run.sh $(BUILD) $(if $(filter full,$(BENCH)),--full) $(BENCH_ARGS)
 
 clean:

@@ -34,15 +34,6 @@ if(BVH_BENCH_NATIVE)
     target_compile_options(bvh_trace_probe PRIVATE -march=native)
 endif()
 
-# Steps per ray of the binary walk against the same tree collapsed to 4 and 8 wide.
-add_executable(bvh_wide_steps wide_steps.cpp)
-target_link_libraries(bvh_wide_steps PRIVATE bvh_support)
-if(BVH_BUILD_TESTS)
-    # Its walk must stay the library's: it fails when a ray's box or triangle tests differ
-    # from debug::closest_hit_counted's.
-    add_test(NAME wide_steps_walk_matches_the_library COMMAND bvh_wide_steps soup2k 32)
-endif()
-
 if(embree_FOUND)
     message(STATUS "bvh_bench: Embree ${embree_VERSION} found, measuring it beside our trees")
     target_link_libraries(bvh_bench PRIVATE embree)

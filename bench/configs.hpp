@@ -158,7 +158,9 @@ template <class Tree, class Scalar>
 void report_throughput(benchmark::State& state, std::size_t rays, const Work& work) {
     state.counters["Mrays/s"] = benchmark::Counter(double(rays) * double(state.iterations()) / 1e6,
                                                    benchmark::Counter::kIsRate);
-    state.counters["nodes/ray"] = work.boxes_per_ray;
+    state.counters["nodes/ray"] = work.nodes_per_ray;
+    state.counters["boxes/ray"] = work.boxes_per_ray;
+    state.counters["leaves/ray"] = work.leaves_per_ray;
     state.counters["prims/ray"] = work.primitives_per_ray;
     state.counters["hit_fraction"] = work.hit_fraction;
 }

@@ -14,6 +14,7 @@
 #include <bvh/bvh.hpp>
 #include <bvh/debug/sketch.hpp>
 #include <bvh/debug/traversal_cost.hpp>
+#include <bvh/kernels.hpp>
 #include <bvh/debug/tree_levels.hpp>
 #include <bvh/io/off.hpp>
 #include <bvh_support/scenes.hpp>
@@ -202,9 +203,11 @@ TEST_CASE("heatmap: the 99th percentile is white and scaling is linear below it"
     CHECK(image.pixels == std::vector<std::uint8_t>{0, 128, 255, 255});
 }
 
-TEST_CASE("closest_hit_counted answers as closest_hit and counts the box tests", "[examples][debug]") {
+TEST_CASE("closest_hit_counted answers as closest_hit and counts the nodes it visits", "[examples][debug]") {
     const auto triangles = bvh_support::random_soup<float>(500, 3);
-    const bvh::Bvh<bvh::Triangle<float>> tree(triangles);
+    using Tree = bvh::Bvh<bvh::Triangle<float>>;
+    const Tree tree(triangles);
+    const auto& nodes = tree.traversal_nodes();
     const auto rays = bvh_support::random_rays(tree.bounds(), 300, 11);
     std::size_t hits = 0;
     for (const auto& ray : rays) {
@@ -217,23 +220,28 @@ TEST_CASE("closest_hit_counted answers as closest_hit and counts the box tests",
             CHECK(counted.hit->t == expected->t);
             CHECK(counted.primitives_tested >= 1);
         }
-        // The root is always tested; children come in pairs.
-        CHECK(counted.nodes_visited % 2 == 1);
-        CHECK(counted.nodes_visited <= tree.nodes().size());
-        // An independent count: the box tests of a plain walk through every node the ray's
-        // box test admits is an upper bound (closest_hit prunes with the hit distance).
+        // The root is always visited, and no node twice.
+        CHECK(counted.nodes_visited >= 1);
+        CHECK(counted.nodes_visited <= nodes.size());
+        CHECK(counted.leaves_visited * Tree::max_leaf_triangles >= counted.primitives_tested);
+        // An independent count, with the tree's own node test: every node the ray enters, walked
+        // without pruning, is an upper bound (closest_hit prunes with the hit distance).
         std::size_t unpruned = 0;
-        const bvh::BoxRay<float> box_ray(ray);
         std::vector<std::uint32_t> stack{0};
         while (!stack.empty()) {
-            const auto& node = tree.nodes()[stack.back()];
+            const auto& node = nodes[stack.back()];
             stack.pop_back();
             ++unpruned;
-            float entry = 0;
-            if (box_ray.intersect(node.bounds, entry) && !node.is_leaf()) stack.insert(stack.end(), {node.index, node.index + 1});
+            alignas(64) float entry[Tree::width];
+            const unsigned entered = bvh::detail::with_kernels(tree.isa(), [&](auto set) {
+                return decltype(set)::intersect_node(ray, ray.tmax, node, entry);
+            });
+            for (int lane = 0; lane < Tree::width; ++lane)
+                if ((entered >> lane & 1u) && !node.is_leaf(lane)) stack.push_back(node.index[lane]);
         }
         CHECK(counted.nodes_visited <= unpruned);
-        // Without pruning (a visitor that never shortens the ray) the counts agree exactly.
+        // A visitor that never shortens the ray is offered every used lane of every node entered
+        // (BoxRay's test): count them independently.
         struct Unpruned {
             bvh::BoxRay<float> box_ray;
             std::size_t tests = 0;
@@ -241,14 +249,26 @@ TEST_CASE("closest_hit_counted answers as closest_hit and counts the box tests",
                 ++tests;
                 return box_ray.intersect(box, key);
             }
-            float cutoff() const { return box_ray.tmax; }
+            float cutoff() const { return std::numeric_limits<float>::infinity(); }
             bool leaf(const bvh::Triangle<float>&, std::uint32_t) { return false; }
-        } walk{box_ray};
+        } walk{bvh::BoxRay<float>(ray)};
         tree.traverse_nodes(walk);
-        CHECK(walk.tests == unpruned);
+        std::size_t lanes = 0;
+        const bvh::BoxRay<float> box_ray(ray);
+        for (std::vector<std::uint32_t> todo{0}; !todo.empty();) {
+            const auto& node = nodes[todo.back()];
+            todo.pop_back();
+            for (int lane = 0; lane < Tree::width; ++lane) {
+                if (!node.used(lane)) continue;
+                ++lanes;
+                float entry = 0;
+                if (box_ray.intersect(node.box(lane), entry) && !node.is_leaf(lane)) todo.push_back(node.index[lane]);
+            }
+        }
+        CHECK(walk.tests == lanes);
     }
     CHECK(hits > 5);  // some rays do reach the scene (19 of 300 with this seed)
-    // A ray that misses the root box costs exactly one test; an invalid ray costs none.
+    // A ray that misses every child of the root costs one node; an invalid ray costs none.
     const auto box = tree.bounds();
     const auto away = bvh::debug::closest_hit_counted(tree, {box.max + bvh::Vec3<float>(1), {1, 0, 0}});
     CHECK(away.nodes_visited == 1);

@@ -19,10 +19,16 @@ struct Sphere {
     T radius;
     bvh::Aabb<T> bounds() const { return {center - radius, center + radius}; }
     bvh::Vec3<T> centroid() const { return center; }
+    // Products through bvh::opaque: never fused into multiply-adds, so the answer is the same
+    // wherever the compiler inlines this (the tree's walk or the brute force below), as a
+    // grazing ray's discriminant would otherwise change sign with the inlining.
+    static T dot(const bvh::Vec3<T>& a, const bvh::Vec3<T>& b) {
+        return (bvh::opaque(a.x * b.x) + bvh::opaque(a.y * b.y)) + bvh::opaque(a.z * b.z);
+    }
     std::optional<bvh::Hit<T>> intersect(const bvh::Ray<T>& ray) const {
         const bvh::Vec3<T> oc = ray.origin - center;
-        const T a = glm::dot(ray.direction, ray.direction), b = glm::dot(oc, ray.direction);
-        const T c = glm::dot(oc, oc) - radius * radius, discriminant = b * b - a * c;
+        const T a = dot(ray.direction, ray.direction), b = dot(oc, ray.direction);
+        const T c = dot(oc, oc) - bvh::opaque(radius * radius), discriminant = bvh::opaque(b * b) - bvh::opaque(a * c);
         if (discriminant < 0) return std::nullopt;
         const T root = std::sqrt(discriminant);
         for (const T t : {(-b - root) / a, (-b + root) / a})

@@ -397,9 +397,39 @@ std::string describe(const bvh_support::ReferenceHit& ref, const std::optional<b
 /// Checks the front-to-back order of traverse() on `ray`: of any two leaves visited one
 /// after the other, the first lies in the sibling subtree that the ray enters no later.
 /// Also returns the visited ids so the caller can check that nothing was skipped.
+/// For each input id, the path from the root of the traversal layout to its leaf, as
+/// (traversal node, lane) pairs. Leaves come in lane order depth first, which is leaf order.
+template <class Tree>
+std::vector<std::vector<std::pair<std::uint32_t, int>>> traversal_paths(const Tree& tree) {
+    const auto& nodes = tree.traversal_nodes();
+    std::vector<std::vector<std::pair<std::uint32_t, int>>> paths(tree.size());
+    if (nodes.empty()) return paths;
+    std::vector<std::pair<std::uint32_t, int>> path;
+    std::uint32_t next_first = 0;
+    const auto visit = [&](auto& self, std::uint32_t n) -> void {
+        for (int lane = 0; lane < Tree::width; ++lane) {
+            if (!nodes[n].used(lane)) continue;
+            path.emplace_back(n, lane);
+            if (nodes[n].is_leaf(lane)) {
+                for (std::uint32_t k = 0; k < nodes[n].count(lane); ++k) paths[tree.original_index(next_first + k)] = path;
+                next_first += nodes[n].count(lane);
+            } else {
+                self(self, nodes[n].index[lane]);
+            }
+            path.pop_back();
+        }
+    };
+    visit(visit, 0);
+    return paths;
+}
+
+/// Runs tree.traverse(ray) and checks that it visits leaves front to back: of two leaves
+/// visited one after the other, the one reached through the child (of their lowest common
+/// traversal node) whose box the ray enters first comes first. Fills `visited` with the ids
+/// in visiting order (UINT32_MAX for an id that does not name its primitive).
 template <class Tree>
 bool traversal_is_front_to_back(const Tree& tree, const bvh::Ray<typename Tree::Scalar>& ray,
-                                const std::vector<std::uint32_t>& parent, const std::vector<std::uint32_t>& leaf_of,
+                                const std::vector<std::vector<std::pair<std::uint32_t, int>>>& paths,
                                 const std::vector<bvh::Triangle<typename Tree::Scalar>>& input,
                                 std::vector<std::uint32_t>& visited) {
     using T = typename Tree::Scalar;
@@ -411,30 +441,23 @@ bool traversal_is_front_to_back(const Tree& tree, const bvh::Ray<typename Tree::
         return false;
     });
     const bvh::BoxRay<T> box_ray(ray);
-    const auto entry = [&](std::uint32_t node) {
+    const auto entry = [&](std::pair<std::uint32_t, int> lane) {
         T t = 0;
-        box_ray.intersect(tree.nodes()[node].bounds, t);
+        box_ray.intersect(tree.traversal_nodes()[lane.first].box(lane.second), t);
         return t;
     };
-    const auto depth = [&](std::uint32_t node) {
-        std::size_t d = 0;
-        while (node != 0) node = parent[node], ++d;
-        return d;
-    };
-    std::uint32_t previous_leaf = UINT32_MAX;
+    std::uint32_t previous = UINT32_MAX;
     for (std::uint32_t id : visited) {
         if (id == UINT32_MAX) continue;
-        const std::uint32_t leaf = leaf_of[id];
-        if (previous_leaf != UINT32_MAX && leaf != previous_leaf) {
-            std::uint32_t a = previous_leaf, b = leaf;
-            std::size_t da = depth(a), db = depth(b);
-            while (da > db) a = parent[a], --da;
-            while (db > da) b = parent[b], --db;
-            while (parent[a] != parent[b]) a = parent[a], b = parent[b];
-            if (a == b) return false;  // one leaf inside the other: impossible in a valid tree
-            if (entry(a) > entry(b)) return false;
+        if (previous != UINT32_MAX && paths[id] != paths[previous]) {
+            const auto& a = paths[previous];
+            const auto& b = paths[id];
+            std::size_t i = 0;
+            while (i < a.size() && i < b.size() && a[i] == b[i]) ++i;
+            if (i == a.size() || i == b.size() || a[i].first != b[i].first) return false;  // not a tree
+            if (entry(a[i]) > entry(b[i])) return false;
         }
-        previous_leaf = leaf;
+        previous = id;
     }
     return true;
 }
@@ -495,21 +518,12 @@ void check_queries(const Tree& tree, const Scene<typename Tree::Scalar>& scene, 
 
     // traverse(): ids name the right primitive, leaves come front to back, and every
     // triangle the reference hits robustly is visited (a visitor that never shortens the ray).
-    // parent of each node, leaf of each input id
-    std::vector<std::uint32_t> parent(tree.nodes().size(), 0), leaf_of(scene.triangles.size(), 0);
-    for (std::uint32_t i = 0; i < tree.nodes().size(); ++i) {
-        const auto& node = tree.nodes()[i];
-        if (node.is_leaf()) {
-            for (std::uint32_t k = node.index; k < node.index + node.count; ++k) leaf_of[tree.original_index(k)] = i;
-        } else {
-            parent[node.index] = parent[node.index + 1] = i;
-        }
-    }
+    const auto paths = traversal_paths(tree);
     std::size_t out_of_order = 0, skipped = 0, wrong_ids = 0, repeated = 0;
     std::vector<std::uint32_t> visited;
     const std::size_t traversal_rays = std::min<std::size_t>(scene.rays.size(), 300);
     for (std::size_t i = 0; i < traversal_rays; ++i) {
-        if (!traversal_is_front_to_back(tree, scene.rays[i], parent, leaf_of, scene.triangles, visited)) ++out_of_order;
+        if (!traversal_is_front_to_back(tree, scene.rays[i], paths, scene.triangles, visited)) ++out_of_order;
         std::vector<std::uint32_t> sorted = visited;
         std::sort(sorted.begin(), sorted.end());
         if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end()) ++repeated;

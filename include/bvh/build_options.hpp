@@ -4,6 +4,8 @@
 
 #include <cstddef>
 
+#include "bvh/platform.hpp"
+
 namespace bvh {
 
 /// Options of Bvh construction. The defaults suit triangle meshes.
@@ -22,6 +24,10 @@ struct BuildOptions {
     /// halve the count, so pathological inputs (e.g. exponentially spaced triangles under
     /// the midpoint split) cannot deepen the tree past the traversal stack. 1..64.
     std::size_t max_depth = 64;
+    /// The kernel set queries run (platform.hpp): automatic picks the best this CPU runs;
+    /// a set that is not available makes the constructor throw std::invalid_argument. Tests
+    /// force each set in turn to compare them.
+    Isa isa = Isa::automatic;
 };
 
 }  // namespace bvh

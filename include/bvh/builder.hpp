@@ -38,12 +38,13 @@ public:
     using Node = BvhNode<T>;
 
     /// Reorders `refs` into leaf order and returns the nodes, root first, in `storage` (its
-    /// contents dropped, its capacity reused).
+    /// contents dropped, its capacity reused). `leaf_block`: primitives a leaf tests at once
+    /// (SplitTask::leaf_block).
     static std::vector<Node> build(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy,
-                                   std::vector<Node> storage = {}) {
+                                   std::vector<Node> storage = {}, std::size_t leaf_block = 1) {
         storage.clear();
         if (refs.empty()) return storage;
-        Builder builder(refs, options, policy);
+        Builder builder(refs, options, policy, leaf_block);
         const std::size_t threads = resolve_threads(options.threads);
         const ChildBounds<T> root = builder.root_bounds(threads);
         if (threads > 1 && refs.size() >= 2 * std::max<std::size_t>(options.parallel_threshold, 1))
@@ -64,8 +65,8 @@ private:
         return std::min(2 * count - 1, 4 * (count / MaxLeafSize) + 1);
     }
 
-    Builder(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy)
-        : refs_(refs), options_(options), policy_(policy) {
+    Builder(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy, std::size_t leaf_block)
+        : refs_(refs), options_(options), policy_(policy), leaf_block_(leaf_block) {
         // The invariant depth + levels_to_leaves(count) <= max_depth holds at the root and is
         // kept by every split, so no leaf is deeper than max_depth (<= 64, the traversal stack).
         max_depth_ = std::clamp<std::size_t>(options.max_depth, levels_to_leaves(refs.size(), MaxLeafSize), 64);
@@ -113,7 +114,7 @@ private:
             if (count <= MaxLeafSize) return decision;
         } else {
             SplitTask<T> task{refs_.data() + begin, refs_.data() + end, boxes.bounds, boxes.centroid_bounds,
-                              depth,                MaxLeafSize,         options_};
+                              depth,                MaxLeafSize,         options_, leaf_block_};
             auto split = policy_(task);
             if (split) {
                 if (split->left_count) {
@@ -367,6 +368,7 @@ private:
     HugePageVector<Ref>& refs_;
     const BuildOptions& options_;
     const Policy& policy_;
+    std::size_t leaf_block_ = 1;
     std::size_t max_depth_ = 64;
     // Parallel build only; top_, pending_, busy_ and failed_ are guarded by mutex_.
     std::size_t cut_ = 0;

@@ -7,6 +7,7 @@
 #include "bvh/build_options.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/node.hpp"
+#include "bvh/platform.hpp"
 #include "bvh/primitive.hpp"
 #include "bvh/ray.hpp"
 #include "bvh/ray_box.hpp"
@@ -20,3 +21,4 @@
 #include "bvh/triangle.hpp"
 #include "bvh/vec3.hpp"
 #include "bvh/watertight.hpp"
+#include "bvh/wide_node.hpp"

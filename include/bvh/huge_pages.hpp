@@ -42,11 +42,11 @@ inline void advise_huge_pages(void* data, std::size_t bytes, bool populate = fal
 #endif
 }
 
-/// The allocator of the tree's private buffers (build references, traversal node pairs). From
-/// 1 MiB a buffer starts on a 2 MiB boundary and spans whole 2 MiB pages, advised as huge
-/// pages, so its first touch costs a fault per 2 MiB instead of one per 4 KiB: a cold bunny
-/// build (69k triangles) faulted 680 times for its references alone. The rounding is counted
-/// by allocated_bytes().
+/// The allocator of the tree's private buffers (build references, traversal nodes, triangle
+/// packs). From 1 MiB a buffer starts on a 2 MiB boundary and spans whole 2 MiB pages, advised
+/// as huge pages, so its first touch costs a fault per 2 MiB instead of one per 4 KiB (a cold
+/// bunny build faulted 680 times for its references alone), unless the rounding would add
+/// more than an eighth. The rounding is counted by allocated_bytes().
 template <class T>
 struct HugePageAllocator {
     using value_type = T;
@@ -57,16 +57,22 @@ struct HugePageAllocator {
     template <class U>
     HugePageAllocator(const HugePageAllocator<U>&) noexcept {}
 
+    /// True when `count` elements go on huge pages: from 1 MiB, and only where rounding up to
+    /// whole huge pages adds at most an eighth (a 2.9 MB buffer would take 4 MB).
+    static bool on_huge_pages(std::size_t count) {
+        const std::size_t bytes = count * sizeof(T);
+        return bytes >= threshold && rounded(bytes) - bytes <= bytes / 8;
+    }
     /// Bytes that `count` elements really occupy.
     static std::size_t allocated_bytes(std::size_t count) {
         const std::size_t bytes = count * sizeof(T);
-        return bytes < threshold ? bytes : (bytes + huge_page - 1) & ~(huge_page - 1);
+        return on_huge_pages(count) ? rounded(bytes) : bytes;
     }
 
     T* allocate(std::size_t count) {
         if (count > std::size_t(-1) / sizeof(T) / 2) throw std::bad_array_new_length();
         const std::size_t bytes = allocated_bytes(count);
-        if (count * sizeof(T) < threshold) return static_cast<T*>(::operator new(bytes, std::align_val_t(alignof(T))));
+        if (!on_huge_pages(count)) return static_cast<T*>(::operator new(bytes, std::align_val_t(alignof(T))));
         void* data = ::operator new(bytes, std::align_val_t(huge_page));
 #if defined(__linux__) && defined(MADV_HUGEPAGE)
         madvise(data, bytes, MADV_HUGEPAGE);  // a hint: refused, it changes nothing
@@ -75,11 +81,13 @@ struct HugePageAllocator {
     }
 
     void deallocate(T* data, std::size_t count) noexcept {
-        if (count * sizeof(T) < threshold)
+        if (!on_huge_pages(count))
             ::operator delete(data, std::align_val_t(alignof(T)));
         else
             ::operator delete(data, std::align_val_t(huge_page));
     }
+
+    static std::size_t rounded(std::size_t bytes) { return (bytes + huge_page - 1) & ~(huge_page - 1); }
 
     friend bool operator==(const HugePageAllocator&, const HugePageAllocator&) { return true; }
     friend bool operator!=(const HugePageAllocator&, const HugePageAllocator&) { return false; }

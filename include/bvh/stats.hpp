@@ -23,7 +23,11 @@ struct Stats {
     /// SAH cost: sum over inner nodes of traversal_cost * area(node) / area(root) plus sum
     /// over leaves of intersection_cost * count * area(leaf) / area(root).
     double sah_cost = 0;
-    std::size_t memory_bytes = 0;  ///< nodes, traversal node pairs, primitives, index map, as allocated
+    /// Everything the tree holds, as allocated: traversal nodes, leaf storage (triangle packs,
+    /// or primitives and their input indices) and the binary view once nodes() has made it.
+    std::size_t memory_bytes = 0;
+    std::size_t traversal_node_count = 0;  ///< nodes of the traversal layout
+    std::size_t traversal_width = 0;       ///< children per traversal node (4 or 8)
 };
 
 inline std::ostream& operator<<(std::ostream& out, const Stats& s) {
@@ -33,6 +37,7 @@ inline std::ostream& operator<<(std::ostream& out, const Stats& s) {
                << "leaf size min " << s.min_leaf_size << ", mean " << s.mean_leaf_size << ", max "
                << s.max_leaf_size << "\n"
                << "SAH cost " << s.sah_cost << "\n"
+               << "traversal nodes " << s.traversal_node_count << " (" << s.traversal_width << " wide)\n"
                << "memory " << s.memory_bytes << " bytes";
 }
 

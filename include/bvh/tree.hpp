@@ -1,11 +1,15 @@
 #pragma once
 /// \file tree.hpp
-/// The bounding volume hierarchy: construction, front-to-back traversal with visitors, and
-/// the ray and region queries built on it.
+/// The bounding volume hierarchy, a thin façade over the three rooms of a query: the build
+/// (builder.hpp: the binary tree and the leaf order), the traversal layout (collapse.hpp:
+/// wide nodes; leaf_storage.hpp: triangle packs or primitives in leaf order) and the walk
+/// (kernels.hpp), plus input validation and the binary view.
 
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -16,223 +20,317 @@
 #include "bvh/aabb.hpp"
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
+#include "bvh/collapse.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/huge_pages.hpp"
+#include "bvh/kernels.hpp"
+#include "bvh/leaf_storage.hpp"
 #include "bvh/node.hpp"
-#include "bvh/node_pair.hpp"
-#include "bvh/pair_ray.hpp"
 #include "bvh/parallel.hpp"
 #include "bvh/primitive.hpp"
 #include "bvh/ray.hpp"
-#include "bvh/ray_box.hpp"
 #include "bvh/split/binned_sah.hpp"
 #include "bvh/stats.hpp"
+#include "bvh/triangle.hpp"
 #include "bvh/watertight.hpp"
+#include "bvh/wide_node.hpp"
 
 namespace bvh {
 
-/// A binary BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see
-/// split/split.hpp), with at most `MaxLeafTriangles` primitives per leaf. Only the
-/// constructor and rebuild() change it; const member functions may be called from many
-/// threads at once.
-template <class Primitive, class SplitPolicy = BinnedSahSplit<>, std::size_t MaxLeafTriangles = 4>
+/// Children per node of the traversal layout, by scalar type (see the README's design notes
+/// for the measurements behind it).
+template <class T>
+inline constexpr int default_width = std::is_same_v<T, float> ? 8 : 4;
+
+namespace detail {
+
+/// The binary view of a tree, made from the traversal layout on first use; thread-safe.
+template <class T>
+class BinaryViewCache {
+public:
+    BinaryViewCache() = default;
+    BinaryViewCache(const BinaryViewCache& other) { copy_from(other); }
+    BinaryViewCache& operator=(const BinaryViewCache& other) {
+        if (this != &other) {
+            reset();
+            copy_from(other);
+        }
+        return *this;
+    }
+    BinaryViewCache(BinaryViewCache&& other) noexcept { take(other); }
+    BinaryViewCache& operator=(BinaryViewCache&& other) noexcept {
+        if (this != &other) take(other);
+        return *this;
+    }
+
+    template <class Make>
+    const std::vector<BvhNode<T>>& get(Make&& make) const {
+        if (!ready_.load(std::memory_order_acquire)) {
+            const std::lock_guard<std::mutex> lock(mutex_);
+            if (!ready_.load(std::memory_order_relaxed)) {
+                nodes_ = make();
+                ready_.store(true, std::memory_order_release);
+            }
+        }
+        return nodes_;
+    }
+    /// The view if made, else nullptr.
+    const std::vector<BvhNode<T>>* made() const { return ready_.load(std::memory_order_acquire) ? &nodes_ : nullptr; }
+    /// Drops the view (not while other threads read the tree).
+    void reset() {
+        std::vector<BvhNode<T>>().swap(nodes_);
+        ready_.store(false, std::memory_order_release);
+    }
+    std::size_t memory_bytes() const { return made() ? nodes_.capacity() * sizeof(BvhNode<T>) : 0; }
+
+private:
+    void copy_from(const BinaryViewCache& other) {
+        if (const auto* nodes = other.made()) {
+            nodes_ = *nodes;
+            ready_.store(true, std::memory_order_release);
+        }
+    }
+    void take(BinaryViewCache& other) {
+        nodes_ = std::move(other.nodes_);
+        ready_.store(other.ready_.load(std::memory_order_acquire), std::memory_order_release);
+        other.reset();
+    }
+    mutable std::mutex mutex_;
+    mutable std::atomic<bool> ready_{false};
+    mutable std::vector<BvhNode<T>> nodes_;
+};
+
+}  // namespace detail
+
+/// A BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see split/split.hpp),
+/// with at most `MaxLeafTriangles` primitives per leaf, traversed through nodes of `Width`
+/// (4 or 8) children. Only the constructor and rebuild() change it; const member functions
+/// may be called from many threads at once.
+template <class Primitive, class SplitPolicy = BinnedSahSplit<>, std::size_t MaxLeafTriangles = 4,
+          int Width = default_width<typename Primitive::Scalar>>
 class Bvh {
     static_assert(check_primitive<Primitive>());
     static_assert(MaxLeafTriangles >= 1, "MaxLeafTriangles must be at least 1");
-    static_assert(MaxLeafTriangles <= (std::size_t(1) << 24), "MaxLeafTriangles is unreasonably large");
+    static_assert(MaxLeafTriangles <= WideNode<float, 8>::max_leaf_count,
+                  "MaxLeafTriangles is at most 255 (a leaf's count is one byte of its node)");
+    static_assert(Width == 4 || Width == 8, "the traversal layout has 4 or 8 children per node");
 
 public:
     using Scalar = typename Primitive::Scalar;
     using Node = BvhNode<Scalar>;
+    using TraversalNode = WideNode<Scalar, Width>;
     static constexpr std::size_t max_leaf_triangles = MaxLeafTriangles;  ///< MAX_LEAF_TRIANGLES
-    /// Entries of the traversal stack: one per level, and no leaf is deeper than 64.
+    static constexpr int width = Width;
+    /// Triangles are stored in packs and tested four at a time.
+    static constexpr bool packed = is_packed_triangle_v<Primitive>;
+    /// No leaf is deeper than this (BuildOptions::max_depth is clamped to it).
     static constexpr std::size_t stack_size = 64;
-    /// Inputs up to this size are put into leaf order in place (to_leaf_order).
-    static constexpr std::size_t in_place_bytes = std::size_t(8) << 20;
-    /// Loops over fewer items than this (validation, leaf-order gather) stay on one thread.
-    static constexpr std::size_t parallel_items = 1 << 16;
 
     /// The empty tree: every query answers "nothing".
     Bvh() = default;
 
     /// Builds the tree over `primitives`. Throws std::invalid_argument naming the first
-    /// primitive whose bounds or centroid are not finite (or whose box is empty), and when
-    /// there are more than 2^32 - 1 primitives.
+    /// primitive whose bounds or centroid are not finite (or whose box is empty), when there
+    /// are more than 2^32 - 1 primitives, and when options.isa names a kernel set this
+    /// program or CPU cannot run.
     explicit Bvh(std::vector<Primitive> primitives, const BuildOptions& options = {}, SplitPolicy policy = {})
         : options_(options) {
         build(std::move(primitives), policy);
     }
 
     /// Builds the tree anew over `primitives`, with the same options: the same tree as a new
-    /// Bvh, with its nodes, node pairs and index map in the storage this tree already has, so
-    /// a program that rebuilds every frame does not fault fresh memory in for them. Those keep
-    /// the largest capacity they have had; the primitives are stored in `primitives` itself
-    /// (or gathered into this tree's primitive storage when large). Throws as the
-    /// constructor: a rejected primitive or size leaves the tree unchanged, a failure during
-    /// the build (bad_alloc, an exception from the policy or a primitive's move) leaves it
-    /// empty. Not while another thread queries the tree.
+    /// Bvh, with its traversal nodes and leaf storage in the storage this tree already has
+    /// (each keeps the largest capacity it has had). Throws as the constructor: a rejected
+    /// primitive or size leaves the tree unchanged, a failure during the build (bad_alloc, an
+    /// exception from the policy or a primitive's move) leaves it empty. Not while another
+    /// thread queries the tree.
     void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
-    std::size_t size() const { return primitives_.size(); }
-    bool empty() const { return primitives_.empty(); }
+    std::size_t size() const { return storage_.size(); }
+    bool empty() const { return storage_.size() == 0; }
     /// Box of all primitives; empty for the empty tree.
-    Aabb<Scalar> bounds() const { return nodes_.empty() ? Aabb<Scalar>{} : nodes_[0].bounds; }
-    /// All nodes; nodes()[0] is the root, children of an inner node are adjacent.
-    const std::vector<Node>& nodes() const { return nodes_; }
-    /// The primitives in leaf order: leaf `n` holds primitives()[n.index, n.index + n.count).
-    const std::vector<Primitive>& primitives() const { return primitives_; }
+    Aabb<Scalar> bounds() const { return bounds_; }
+
+    /// The binary tree the traversal layout was made from: nodes()[0] is the root, the
+    /// children of an inner node are adjacent. Made from the layout on the first call (the
+    /// layout keeps each wide node's shape), then kept: counted in stats().memory_bytes.
+    const std::vector<Node>& nodes() const {
+        return binary_.get([&] { return detail::materialize_binary(wide_); });
+    }
+    /// The primitives in leaf order: leaf `n` of nodes() holds primitives()[n.index, n.index +
+    /// n.count). For triangles a read-only view of the packs (elements by value), else the
+    /// stored std::vector.
+    decltype(auto) primitives() const { return storage_.view(); }
     /// Input index of primitives()[leaf_order_index].
-    std::uint32_t original_index(std::size_t leaf_order_index) const { return original_index_[leaf_order_index]; }
+    std::uint32_t original_index(std::size_t leaf_order_index) const { return storage_.original_index(leaf_order_index); }
     const BuildOptions& options() const { return options_; }
+    /// The kernel set the queries run (resolved from BuildOptions::isa).
+    Isa isa() const { return isa_; }
+    /// The traversal layout's nodes, root first (wide_node.hpp).
+    const detail::HugePageVector<TraversalNode>& traversal_nodes() const { return wide_.nodes; }
 
     /// The generic front-to-back walk all queries share. `visitor` provides
     ///   bool enter(const Aabb<Scalar>& box, Scalar& key)  // visit box? key orders siblings (smaller first)
-    ///   Scalar cutoff() const                             // skip a pushed node whose key is larger
+    ///   Scalar cutoff() const                             // skip a pending node whose key is larger
     ///   bool leaf(const Primitive&, std::uint32_t id)     // id = input index; true stops the walk
-    /// and may add, to test both children of an inner node at once,
-    ///   unsigned enter_pair(const NodePair<Scalar>&, Scalar keys[2]) const  // bit c: enter child c
-    /// Uses a fixed stack of stack_size entries and no recursion or allocation. The walk reads
-    /// the NodePair layout (node_pair.hpp), built from nodes() once per tree.
+    /// and may add, to test all children of a traversal node at once,
+    ///   unsigned enter_wide(const TraversalNode&, Scalar keys[Width]) const  // bit i: enter lane i
+    /// Uses a fixed stack and no recursion or allocation. The root's own box is not tested:
+    /// the walk starts with its children.
     template <class NodeVisitor>
-    void traverse_nodes(NodeVisitor& visitor) const {
-        if (nodes_.empty()) return;
-        if constexpr (has_enter_pair<NodeVisitor>::value) {
-            Scalar keys[2];  // the root is lane 0 of its own pair: no second box test to prepare
-            if (!(visitor.enter_pair(root_pair_, keys) & 1u)) return;
-        } else {
-            Scalar key{};
-            if (!visitor.enter(nodes_[0].bounds, key)) return;
-        }
-        struct Pending {
-            ChildRef child;
-            Scalar key;
-        };
-        Pending stack[stack_size];
-        std::size_t top = 0;
-        ChildRef current = root_pair_.child[0];
-        for (;;) {
-            if (current.is_leaf()) {
-                for (std::uint32_t i = current.index, last = current.index + current.count; i < last; ++i)
-                    if (visitor.leaf(primitives_[i], original_index_[i])) return;
-            } else {
-                const NodePair<Scalar>& pair = pairs_[current.index];
-                Scalar keys[2];
-                const unsigned hits = enter_pair(visitor, pair, keys);
-                if (hits != 0) {
-                    // Deliberate branches, ties going left: where they predict well (coherent
-                    // rays) the CPU fetches the next pair before the box test is done. A
-                    // branch-free select of the child traced primary rays a quarter slower.
-                    if (hits == 3u) {
-                        if (keys[1] < keys[0]) {
-                            stack[top++] = {pair.child[0], keys[0]};
-                            current = pair.child[1];
-                        } else {
-                            stack[top++] = {pair.child[1], keys[1]};
-                            current = pair.child[0];
-                        }
-                    } else if (hits == 1u) {
-                        current = pair.child[0];
-                    } else {
-                        current = pair.child[1];
-                    }
-                    continue;
-                }
+    void traverse_nodes(NodeVisitor&& visitor) const {
+        if (wide_.nodes.empty()) return;
+        struct Leaf {
+            const Storage& storage;
+            NodeVisitor& visitor;
+            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count) {
+                return storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) { return visitor.leaf(p, id); });
             }
-            do {
-                if (top == 0) return;
-                --top;
-            } while (stack[top].key > visitor.cutoff());
-            current = stack[top].child;
-        }
+        } leaf{storage_, visitor};
+        detail::with_kernels(isa_, [&](auto kernels) {
+            decltype(kernels)::walk_visitor(wide_.nodes.data(), visitor, leaf);
+        });
     }
 
-    /// Walks the primitives whose boxes `ray` reaches, nearest box first, calling
+    /// Walks the primitives whose boxes `ray` reaches, the children of each traversal node in
+    /// the order the ray enters their boxes (nearest first), calling
     /// visitor(const Primitive&, std::uint32_t id, Ray<Scalar>& ray) -> bool for each. The
     /// visitor may shorten ray.tmax (later boxes beyond it are skipped) and returns true to
     /// stop. An invalid ray (see is_valid) visits nothing.
     template <class Visitor>
     void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
-        if (is_valid(ray)) traverse_valid(ray, visitor);
+        if (!is_valid(ray) || wide_.nodes.empty()) return;
+        struct Leaf {
+            const Storage& storage;
+            Visitor& visitor;
+            Ray<Scalar> ray;
+            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
+                const bool stop = storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) {
+                    return bool(visitor(p, id, ray));
+                });
+                tmax = ray.tmax;
+                return stop;
+            }
+        } leaf{storage_, visitor, ray};
+        detail::NoCounters counters;
+        detail::with_kernels(isa_, [&](auto kernels) {
+            decltype(kernels)::template walk_ray<detail::Order::keys>(wide_.nodes.data(), ray, leaf, counters);
+        });
     }
 
     /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
     std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
-        std::optional<Hit<Scalar>> best;
-        with_prepared_ray(ray, [&](const auto& prepared, const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
-            auto hit = primitive.intersect(prepared);
-            if (hit && (!best || hit->t < best->t)) {
-                hit->primitive = id;
-                best = hit;
-                r.tmax = hit->t;
-            }
-            return false;
-        });
-        return best;
+        detail::NoCounters counters;
+        return closest_hit(ray, counters);
     }
 
     /// True when anything is hit with t in [ray.tmin, ray.tmax]; stops at the first hit found.
     bool any_hit(const Ray<Scalar>& ray) const {
-        bool found = false;
-        with_prepared_ray(ray, [&](const auto& prepared, const Primitive& primitive, std::uint32_t, Ray<Scalar>&) {
-            found = primitive.intersect(prepared).has_value();
-            return found;
-        });
-        return found;
+        detail::NoCounters counters;
+        return any_hit(ray, counters);
+    }
+
+    /// closest_hit() with the walk's work counted into `counters` (debug/traversal_cost.hpp).
+    template <class Counters>
+    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
+                      "primitive");
+        if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
+        if constexpr (packed) {
+            return detail::with_kernels(isa_, [&](auto kernels) {
+                return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), ray, counters);
+            });
+        } else {
+            return intersect_primitives<false>(ray, counters);
+        }
+    }
+
+    /// any_hit() with the walk's work counted into `counters`.
+    template <class Counters>
+    bool any_hit(const Ray<Scalar>& ray, Counters& counters) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
+                      "primitive");
+        if (!is_valid(ray) || wide_.nodes.empty()) return false;
+        if constexpr (packed) {
+            return detail::with_kernels(isa_, [&](auto kernels) {
+                return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), ray, counters);
+            });
+        } else {
+            return intersect_primitives<true>(ray, counters).has_value();
+        }
     }
 
     /// Calls f(const Primitive&, std::uint32_t id) for every primitive whose bounds overlap the
     /// closed box `region`; f returns void, or bool where true stops the query.
     template <class F>
     void query(const Aabb<Scalar>& region, F&& f) const {
-        struct RegionWalk {
+        if (wide_.nodes.empty()) return;
+        struct Leaf {
+            const Storage& storage;
             const Aabb<Scalar>& region;
             F& f;
-            bool enter(const Aabb<Scalar>& box, Scalar& key) const {
-                key = 0;
-                return box.overlaps(region);
+            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count) {
+                return storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) {
+                    if (!p.bounds().overlaps(region)) return false;
+                    if constexpr (std::is_void_v<std::invoke_result_t<F&, const Primitive&, std::uint32_t>>) {
+                        f(p, id);
+                        return false;
+                    } else {
+                        return bool(f(p, id));
+                    }
+                });
             }
-            Scalar cutoff() const { return std::numeric_limits<Scalar>::infinity(); }
-            bool leaf(const Primitive& primitive, std::uint32_t id) {
-                if (!primitive.bounds().overlaps(region)) return false;
-                if constexpr (std::is_void_v<std::invoke_result_t<F&, const Primitive&, std::uint32_t>>) {
-                    f(primitive, id);
-                    return false;
-                } else {
-                    return bool(f(primitive, id));
-                }
-            }
-        } walk{region, f};
-        traverse_nodes(walk);
+        } leaf{storage_, region, f};
+        detail::with_kernels(isa_, [&](auto kernels) { decltype(kernels)::walk_region(wide_.nodes.data(), region, leaf); });
     }
 
-    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) and memory.
+    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) of the binary tree,
+    /// and the memory the tree holds.
     Stats stats() const {
-        Stats s = compute_stats(nodes_, options_);
-        s.memory_bytes = nodes_.capacity() * sizeof(Node) +
-                         detail::HugePageAllocator<NodePair<Scalar>>::allocated_bytes(pairs_.capacity()) +
-                         primitives_.capacity() * sizeof(Primitive) + original_index_.capacity() * sizeof(std::uint32_t);
+        const std::vector<Node>* binary = binary_.made();
+        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_);
+        Stats s = compute_stats(binary ? *binary : made, options_);
+        s.traversal_node_count = wide_.nodes.size();
+        s.traversal_width = std::size_t(Width);
+        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes();
         return s;
     }
 
 private:
-    /// Visitors may test both children of a pair at once (RayWalk does, in SIMD lanes).
-    template <class V, class = void>
-    struct has_enter_pair : std::false_type {};
-    template <class V>
-    struct has_enter_pair<V, std::void_t<decltype(std::declval<const V&>().enter_pair(
-                                 std::declval<const NodePair<Scalar>&>(), std::declval<Scalar*>()))>>
-        : std::true_type {};
+    using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
 
-    /// Bit c set when `visitor` enters child c of `pair`; its key in keys[c].
-    template <class NodeVisitor>
-    static BVH_ALWAYS_INLINE unsigned enter_pair(NodeVisitor& visitor, const NodePair<Scalar>& pair, Scalar keys[2]) {
-        if constexpr (has_enter_pair<NodeVisitor>::value) {
-            return visitor.enter_pair(pair, keys);
-        } else {
-            const bool left = visitor.enter(pair.box(0), keys[0]);
-            const bool right = visitor.enter(pair.box(1), keys[1]);
-            return unsigned(left) | unsigned(right) << 1;
-        }
+    /// closest_hit / any_hit for primitives other than packed triangles: their own intersect,
+    /// with the ray prepared once (WatertightRay) when the primitive accepts it.
+    template <bool Any, class Counters>
+    std::optional<Hit<Scalar>> intersect_primitives(const Ray<Scalar>& ray, Counters& counters) const {
+        using Prepared = std::conditional_t<has_prepared_intersect_v<Primitive>, WatertightRay<Scalar>, Ray<Scalar>>;
+        struct Leaf {
+            const Storage& storage;
+            Prepared prepared;
+            std::optional<Hit<Scalar>> best;
+            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
+                const bool stop = storage.for_each_in_leaf(first, count, [&](const Primitive& p, std::uint32_t id) {
+                    auto hit = p.intersect(prepared);
+                    if (!hit || (best && !(hit->t < best->t))) return false;
+                    hit->primitive = id;
+                    best = hit;
+                    prepared.tmax = hit->t;
+                    return Any;
+                });
+                if (best) tmax = best->t;
+                return stop;
+            }
+        } leaf{storage_, Prepared(ray), std::nullopt};
+        detail::with_kernels(isa_, [&](auto kernels) {
+            decltype(kernels)::template walk_ray<Any ? detail::Order::lanes : detail::Order::octant>(wide_.nodes.data(), ray, leaf, counters);
+        });
+        return leaf.best;
     }
 
     /// Validates `primitives` (members untouched so far), then builds into the members,
@@ -241,6 +339,10 @@ private:
         if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
                                         std::to_string(primitives.size()) + ")");
+        const Isa isa = resolve_isa(options_.isa);
+        if (!isa_available(isa))
+            throw std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
+                                        ", but those kernels are not compiled in or this CPU cannot run them");
         const std::size_t threads = detail::resolve_threads(options_.threads);
         detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
         // Chunks run in index order and each stops at its first bad primitive, so the error
@@ -256,143 +358,48 @@ private:
                 refs[i] = {box, centroid, std::uint32_t(i)};
             }
         });
+        isa_ = isa;
+        binary_.reset();
         try {
             build_valid(primitives, refs, threads, policy);
         } catch (...) {
-            nodes_.clear();
-            pairs_.clear();
-            primitives_.clear();
-            original_index_.clear();
+            wide_.clear();
+            storage_.clear();
+            bounds_ = {};
             throw;
         }
     }
 
+    /// Loops over fewer items than this (validation) stay on one thread.
+    static constexpr std::size_t parallel_items = 1 << 16;
+    /// Primitives a leaf tests at once, for the SAH: a triangle pack holds 4.
+    static constexpr std::size_t leaf_block = packed ? std::size_t(TrianglePack<Scalar>::lanes) : 1;
+
     /// build() after validation: refs hold every primitive's bounds, in input order.
     void build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
                      std::size_t threads, const SplitPolicy& policy) {
-        nodes_ = detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, std::move(nodes_));
-        make_pairs(threads);
-        detail::reserve_huge(original_index_, refs.size(), true);
-        original_index_.resize(refs.size());
-        detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t i = begin; i < end; ++i) original_index_[i] = refs[i].index;
-        });
-        // In place while the input fits a cache (see to_leaf_order); beyond that a cycle is a
-        // chain of dependent cache misses (1M triangles: 385 -> 512 ms), and a gather into
-        // new storage, whose reads are independent and split across threads, is faster.
-        if constexpr (std::is_move_assignable_v<Primitive>) {
-            if (refs.size() * sizeof(Primitive) <= in_place_bytes) {
-                to_leaf_order(primitives, refs);
-                primitives_ = std::move(primitives);
-                return;
-            }
-        }
-        primitives_.clear();
-        detail::reserve_huge(primitives_, refs.size(), true);
-        if constexpr (std::is_default_constructible_v<Primitive>) {
-            primitives_.resize(refs.size());
-            detail::for_each_chunk(refs.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-                for (std::size_t i = begin; i < end; ++i) primitives_[i] = std::move(primitives[refs[i].index]);
-            });
+        const std::vector<Node> binary =
+            detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, {}, leaf_block);
+        bounds_ = binary.empty() ? Aabb<Scalar>{} : binary[0].bounds;
+        if constexpr (packed) {
+            std::vector<std::uint32_t> first_pack;
+            storage_.build(primitives, refs, binary, threads, first_pack);
+            std::vector<Primitive>().swap(primitives);  // the packs are the only copy
+            detail::collapse(binary, wide_, options_.traversal_cost, options_.intersection_cost, leaf_block,
+                             [&](std::uint32_t n) { return first_pack[n]; });
         } else {
-            for (const auto& ref : refs) primitives_.push_back(std::move(primitives[ref.index]));
+            detail::collapse(binary, wide_, options_.traversal_cost, options_.intersection_cost, leaf_block,
+                             [&](std::uint32_t n) { return binary[n].index; });
+            storage_.build(primitives, refs, threads);
         }
     }
 
-    /// Moves primitives[original_index_[i]] to slot i for every i, in place: the input vector
-    /// becomes the leaf-order storage, and a build touches no fresh memory for it (a cold
-    /// bunny build faulted 610 times for a second copy). Each cycle of the permutation is
-    /// followed once, through the compact original_index_ (the next slot is a load that hits
-    /// the cache); refs[i].index = i marks slot i as placed.
-    template <class Refs>
-    void to_leaf_order(std::vector<Primitive>& primitives, Refs& refs) const {
-        for (std::uint32_t start = 0; start < refs.size(); ++start) {
-            if (refs[start].index == start) continue;
-            Primitive carried = std::move(primitives[start]);
-            std::uint32_t slot = start;
-            for (;;) {
-                refs[slot].index = slot;
-                const std::uint32_t from = original_index_[slot];
-                if (from == start) break;
-                primitives[slot] = std::move(primitives[from]);
-                slot = from;
-            }
-            primitives[slot] = std::move(carried);
-        }
-    }
-
-    /// The traversal layout (node_pair.hpp) from nodes_: the children of nodes_ pair k are
-    /// nodes_[2k + 1] and nodes_[2k + 2], so the pairs keep the nodes' depth-first order.
-    void make_pairs(std::size_t threads) {
-        pairs_.clear();
-        if (nodes_.empty()) return;
-        const auto ref = [](const Node& n) {
-            return n.is_leaf() ? ChildRef{n.index, n.count} : ChildRef{(n.index - 1) / 2, 0};
-        };
-        root_pair_.set(0, nodes_[0].bounds, ref(nodes_[0]));
-        root_pair_.set(1, nodes_[0].bounds, ref(nodes_[0]));
-        pairs_.resize((nodes_.size() - 1) / 2);
-        detail::for_each_chunk(pairs_.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t k = begin; k < end; ++k)
-                for (int c = 0; c < 2; ++c) pairs_[k].set(c, nodes_[2 * k + 1 + c].bounds, ref(nodes_[2 * k + 1 + c]));
-        });
-    }
-
-    /// traverse() for a ray known to be valid.
-    template <class Visitor>
-    void traverse_valid(const Ray<Scalar>& ray, Visitor&& visitor) const {
-        struct RayWalk {
-            Ray<Scalar> ray;
-            PairRay<Scalar> pair_ray;
-            Visitor& user;
-            unsigned enter_pair(const NodePair<Scalar>& pair, Scalar entry[2]) const {
-                return pair_ray.intersect(pair, entry);
-            }
-            // Pending nodes beyond this are skipped. Padded like the box test: a node whose
-            // rounded entry exceeds tmax by less than the pad may still hold a primitive at
-            // exactly t = tmax. Updated in leaf(), the only place tmax changes.
-            Scalar cut;
-            Scalar cutoff() const { return cut; }
-            bool leaf(const Primitive& primitive, std::uint32_t id) {
-                const Scalar before = ray.tmax;
-                const bool stop = user(primitive, id, ray);
-                if (ray.tmax != before) {  // most tests miss: skip re-preparing the box tests
-                    pair_ray.set_tmax(ray.tmax);
-                    cut = BoxRay<Scalar>::padded_far(ray.tmax);
-                }
-                return stop;
-            }
-        } walk{ray, PairRay<Scalar>(ray), visitor, BoxRay<Scalar>::padded_far(ray.tmax)};
-        traverse_nodes(walk);
-    }
-
-    /// Runs `test(prepared, primitive, id, ray)` over the traversal, with the ray set up once
-    /// (WatertightRay) when the primitive accepts it, else the plain ray.
-    template <class Test>
-    void with_prepared_ray(const Ray<Scalar>& ray, Test&& test) const {
-        static_assert(is_ray_intersectable_v<Primitive>,
-                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
-        if (!is_valid(ray)) return;
-        if constexpr (has_prepared_intersect_v<Primitive>) {
-            WatertightRay<Scalar> prepared(ray);
-            traverse_valid(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
-                prepared.tmax = r.tmax;
-                return test(prepared, primitive, id, r);
-            });
-        } else {
-            traverse_valid(ray, [&](const Primitive& primitive, std::uint32_t id, Ray<Scalar>& r) {
-                return test(r, primitive, id, r);
-            });
-        }
-    }
-
-    std::vector<Node> nodes_;
-    detail::HugePageVector<NodePair<Scalar>> pairs_;  ///< what traversal reads; nodes_ is the public view
-    NodePair<Scalar> root_pair_{};  ///< the root's box and reference in both lanes: the walk starts here
-    std::vector<Primitive> primitives_;
-    std::vector<std::uint32_t> original_index_;
+    detail::WideTree<Scalar, Width> wide_;
+    Storage storage_;
+    Aabb<Scalar> bounds_{};
+    detail::BinaryViewCache<Scalar> binary_;
     BuildOptions options_;
+    Isa isa_ = resolve_isa(Isa::automatic);
 };
 
 }  // namespace bvh

@@ -8,7 +8,8 @@
 #include <type_traits>
 #include <utility>
 
-#include "bvh/config.hpp"
+#include "bvh/platform.hpp"
+#include "bvh/vec3.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/ray.hpp"
 
@@ -25,24 +26,22 @@ struct WatertightRay {
     T origin_x = 0, origin_y = 0, origin_z = 0;  ///< origin[kx], origin[ky], origin[kz]
 
     explicit WatertightRay(const Ray<T>& ray) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
-        const Vec3<T> a = glm::abs(ray.direction);
-        kz = largest_component(a);
-        kx = (kz + 1) % 3;
-        ky = (kx + 1) % 3;
+        const Vec3<T>& d = ray.direction;
+        const T ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
+        kz = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
+        // Selects, not glm's operator[] (a switch): the axis of an incoherent ray is a coin toss.
+        const int next = kz == 2 ? 0 : kz + 1, after = next == 2 ? 0 : next + 1;
         // Swapping keeps the winding, hence the sign convention of the edge functions.
-        if (ray.direction[kz] < 0) std::swap(kx, ky);
-        shear_x = ray.direction[kx] / ray.direction[kz];
-        shear_y = ray.direction[ky] / ray.direction[kz];
-        shear_z = T(1) / ray.direction[kz];
-        origin_x = ray.origin[kx], origin_y = ray.origin[ky], origin_z = ray.origin[kz];
+        const T dz = component(d, kz);
+        const bool swap = dz < 0;
+        kx = swap ? after : next;
+        ky = swap ? next : after;
+        shear_x = component(d, kx) / dz;
+        shear_y = component(d, ky) / dz;
+        shear_z = T(1) / dz;
+        origin_x = component(ray.origin, kx), origin_y = component(ray.origin, ky), origin_z = component(ray.origin, kz);
     }
 
-    /// Hit of triangle (p0, p1, p2) with t in [tmin, tmax], or nothing. Zero-area
-    /// triangles never hit. Watertightness comes from a shared edge getting exactly opposite
-    /// edge functions in its two triangles. Evaluating them in double makes them exact for
-    /// float input (a product of two floats is exact there), so there are no false zeros and
-    /// the paper's float-then-double fallback is not needed, and no float coordinate overflows
-    /// or underflows.
     /// True when cross(p1 - p0, p2 - p0) is zero. Exact for float vertices (differences and
     /// products of floats are exact in double unless exponents differ by more than 29); for
     /// double vertices exact when the coordinates need at most 26 significant bits.
@@ -53,35 +52,34 @@ struct WatertightRay {
         return e1y * e2z == e1z * e2y && e1z * e2x == e1x * e2z && e1x * e2y == e1y * e2x;
     }
 
-    /// a * b - c * d in double, such that swapping the two products negates the result exactly:
-    /// the two triangles of a shared edge evaluate it with its vertices swapped, and opposite
-    /// signs there are what makes the test watertight. For float vertices the products are
-    /// exact in double, so any evaluation is. For double vertices on a machine with fused
-    /// multiply-add, compilers fuse one product into the subtraction (g++ by default, clang
-    /// within an expression), leaving the other rounded: the two triangles would then round
-    /// differently and a ray through the edge could miss both (seen with -march=native). There
-    /// each product is split into its rounded value and its exact error, and swapping the
-    /// products swaps and negates every term.
+    /// a * b - c * d in double with each product rounded on its own (opaque: never fused into a
+    /// multiply-add), so that swapping the two products negates the result exactly: the two
+    /// triangles of a shared edge evaluate it with its vertices swapped, and opposite signs
+    /// there are what makes the test watertight. Rounding is monotonic, so the sign is right
+    /// or zero. For float vertices the products are exact in double, so the sign is exact.
+    /// (A product fused into the subtraction, as g++ does by default with FMA, broke this for
+    /// double: a ray through an edge of a sphere missed both triangles under -march=native.)
     static BVH_ALWAYS_INLINE double edge_function(T a, T b, T c, T d) {
-#if defined(FP_FAST_FMA) || defined(__FP_FAST_FMA)
-        if constexpr (std::is_same_v<T, double>) {
-            // ab and cd also feed the fma calls, so the compiler cannot fuse them into ab - cd.
-            const double ab = a * b, cd = c * d;
-            const double ab_error = std::fma(a, b, -ab), cd_error = std::fma(c, d, -cd);
-            return (ab - cd) + (ab_error - cd_error);
-        }
-#endif
-        return double(a) * double(b) - double(c) * double(d);
+        return opaque(double(a) * double(b)) - opaque(double(c) * double(d));
     }
 
+    /// Hit of triangle (p0, p1, p2) with t in [tmin, tmax], or nothing. Zero-area triangles
+    /// never hit. Watertightness comes from a shared edge getting exactly opposite edge
+    /// functions in its two triangles (see edge_function). Evaluated in double for float
+    /// input, they are exact: no false zeros, so the paper's float-then-double fallback is not
+    /// needed, and no float coordinate overflows or underflows. The triangle packs of the tree
+    /// run the same arithmetic four lanes at a time (detail/kernels.inl) and give the same bits.
     BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
         using W = double;  // wide type; for T = double it is T itself
         // Indexed loads straight from the vertices: a Vec3 temporary indexed by kx spilled to
         // the stack, and glm's operator[] branches. Same operations, same values.
         const T akz = component(p0, kz) - origin_z, bkz = component(p1, kz) - origin_z, ckz = component(p2, kz) - origin_z;
-        const T ax = (component(p0, kx) - origin_x) - shear_x * akz, ay = (component(p0, ky) - origin_y) - shear_y * akz;
-        const T bx = (component(p1, kx) - origin_x) - shear_x * bkz, by = (component(p1, ky) - origin_y) - shear_y * bkz;
-        const T cx = (component(p2, kx) - origin_x) - shear_x * ckz, cy = (component(p2, ky) - origin_y) - shear_y * ckz;
+        const T ax = (component(p0, kx) - origin_x) - opaque(shear_x * akz);
+        const T ay = (component(p0, ky) - origin_y) - opaque(shear_y * akz);
+        const T bx = (component(p1, kx) - origin_x) - opaque(shear_x * bkz);
+        const T by = (component(p1, ky) - origin_y) - opaque(shear_y * bkz);
+        const T cx = (component(p2, kx) - origin_x) - opaque(shear_x * ckz);
+        const T cy = (component(p2, ky) - origin_y) - opaque(shear_y * ckz);
         const W u = edge_function(cx, by, cy, bx);
         const W v = edge_function(ax, cy, ay, cx);
         const W w = edge_function(bx, ay, by, ax);
@@ -89,18 +87,33 @@ struct WatertightRay {
         // whether a ray passes a triangle is unpredictable, and each short-circuit test was a
         // branch of its own (bunny: 11 % less time per shadow ray, 8 % per incoherent one).
         const bool negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
-        const W det = u + v + w;
+        const W det = (u + v) + w;
         if ((negative & positive) | !((det > 0) | (det < 0))) return std::nullopt;
-        const W az = W(shear_z) * W(akz), bz = W(shear_z) * W(bkz), cz = W(shear_z) * W(ckz);
-        const W t = (u * az + v * bz + w * cz) / det;
-        if (!(t >= W(tmin) && t <= W(tmax))) return std::nullopt;
+        const W az = opaque(W(shear_z) * W(akz)), bz = opaque(W(shear_z) * W(bkz)), cz = opaque(W(shear_z) * W(ckz));
+        const W t = ((opaque(u * az) + opaque(v * bz)) + opaque(w * cz)) / det;
+        return finish(t, det, v, w, tmax, [&] { return Triangle3{p0, p1, p2}; });
+    }
+
+    /// The vertices of a triangle, for finish().
+    struct Triangle3 {
+        Vec3<T> p0, p1, p2;
+    };
+
+    /// The end of the test once the signs agree: t (in double) within [tmin, tmax_now], its
+    /// rounding to T, and the degeneracy check, which needs the vertices (`vertices()`, only
+    /// called on this rare path). Shared with the SIMD pack test so both give the same bits.
+    template <class Vertices>
+    BVH_ALWAYS_INLINE std::optional<Hit<T>> finish(double t, double det, double v, double w, T tmax_now,
+                                                   Vertices&& vertices) const {
+        if (!(t >= double(tmin) && t <= double(tmax_now))) return std::nullopt;
         const T t_out = T(t);
         // Rounding to T may step just outside the interval; keep the promise t in [tmin, tmax].
         // An infinite t (tiny direction, huge distance: t overflows T) is no hit either.
-        if (!(t_out >= tmin && t_out <= tmax) || std::isinf(t_out)) return std::nullopt;
+        if (!(t_out >= tmin && t_out <= tmax_now) || std::isinf(t_out)) return std::nullopt;
         // The shear's rounding can give a zero-area triangle (exactly collinear vertices) a tiny
         // non-zero det; its exact 3D cross product rejects it. Checked only on the rare hit path.
-        if (is_degenerate(p0, p1, p2)) return std::nullopt;
+        const auto p = vertices();
+        if (is_degenerate(p.p0, p.p1, p.p2)) return std::nullopt;
         return Hit<T>{0, t_out, T(v / det), T(w / det)};
     }
 };

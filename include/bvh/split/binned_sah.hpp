@@ -112,13 +112,13 @@ private:
         std::size_t best_bin = 0;  // the left side holds bins 0..best_bin
         for (int axis = 0; axis < 3; ++axis) {
             if (!(scale[axis] > 0)) continue;
-            std::array<double, B> right_weighted{};  // area * count of bins i+1..B-1
+            std::array<double, B> right_weighted{};  // area * blocks of bins i+1..B-1
             LaneBox<T> right;
             std::size_t right_count = 0;
             for (std::size_t i = B - 1; i > 0; --i) {
                 right.extend(bins.boxes[axis][i]);
                 right_count += bins.counts[axis][i];
-                right_weighted[i - 1] = sah.half_area(right) * double(right_count);
+                right_weighted[i - 1] = sah.half_area(right) * sah.blocks(right_count);
             }
             LaneBox<T> left;
             std::size_t left_count = 0;
@@ -126,7 +126,7 @@ private:
                 left.extend(bins.boxes[axis][i]);
                 left_count += bins.counts[axis][i];
                 if (left_count == 0 || left_count == task.size()) continue;
-                const double weighted = sah.half_area(left) * double(left_count) + right_weighted[i];
+                const double weighted = sah.half_area(left) * sah.blocks(left_count) + right_weighted[i];
                 if (weighted < best_weighted) {
                     best_weighted = weighted;
                     best_axis = axis;

@@ -38,7 +38,9 @@ struct PrimitiveRef {
 };
 
 /// One node to split: its primitives [begin, end), their boxes' union and their centroids'
-/// box, the node's depth (root = 0), the leaf cap and the build options (SAH costs).
+/// box, the node's depth (root = 0), the leaf cap, the build options (SAH costs) and how
+/// many primitives a leaf tests at once (4 for triangles, which are tested four at a time in
+/// SIMD lanes; 1 otherwise): the SAH counts a leaf's cost in such blocks.
 template <class T>
 struct SplitTask {
     PrimitiveRef<T>* begin;
@@ -48,6 +50,7 @@ struct SplitTask {
     std::size_t depth;
     std::size_t max_leaf_size;
     const BuildOptions& options;
+    std::size_t leaf_block = 1;
 
     std::size_t size() const { return std::size_t(end - begin); }
 };

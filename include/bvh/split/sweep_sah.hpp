@@ -76,12 +76,12 @@ private:
         LaneBox<T> right;
         for (std::size_t i = n - 1; i > 0; --i) {
             right.extend(LaneBox<T>(bounds_at(i)));
-            right_weighted[i] = sah.half_area(right) * double(n - i);
+            right_weighted[i] = sah.half_area(right) * sah.blocks(n - i);
         }
         LaneBox<T> left;
         for (std::size_t i = 1; i < n; ++i) {
             left.extend(LaneBox<T>(bounds_at(i - 1)));
-            const double weighted = sah.half_area(left) * double(i) + right_weighted[i];
+            const double weighted = sah.half_area(left) * sah.blocks(i) + right_weighted[i];
             if (weighted < best.weighted) best = {weighted, axis, i};
         }
     }

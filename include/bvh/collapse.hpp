@@ -1,0 +1,267 @@
+#pragma once
+/// \file collapse.hpp
+/// The traversal layout is a conversion of the binary tree, and the binary tree can be read
+/// back from it. Each wide node stands for a binary node and the binary nodes below it down
+/// to at most W children ("a treelet"), grouped to minimise the SAH cost of the wide tree;
+/// the treelet's shape is kept (15 bits), so that the binary view is rebuilt exactly, node for
+/// node, when asked for (materialize_binary).
+
+#include <algorithm>
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include "bvh/aabb.hpp"
+#include "bvh/huge_pages.hpp"
+#include "bvh/node.hpp"
+#include "bvh/wide_node.hpp"
+
+namespace bvh::detail {
+
+/// The binary nodes a wide node stands for: its children left to right, and the treelet's
+/// shape as preorder bits from bit 0 (1: a binary inner node inside the treelet, 0: a child).
+template <int W>
+struct Treelet {
+    std::array<std::uint32_t, W> child{};
+    int size = 0;
+    std::uint16_t shape = 0;
+    int shape_bits = 0;
+};
+
+/// The SAH-optimal grouping of binary nodes into wide nodes (Ylitie, Karras & Laine 2017,
+/// "Efficient incoherent ray traversal on GPUs through compressed wide BVHs", section 4.1).
+/// cost[n][i - 1] is the least SAH cost of the subtree of binary node n when it may take i
+/// child slots of its wide parent: as one child (a leaf, or a wide node of its own) or spread
+/// over its descendants. Leaves stay the binary tree's leaves; a leaf costs one test per
+/// pack of 4 primitives, a wide node one test for all its boxes.
+template <class T, int W>
+class SahGrouping {
+public:
+    SahGrouping(const std::vector<BvhNode<T>>& binary, double node_cost, double leaf_cost, std::size_t leaf_block)
+        : binary_(binary), cost_(binary.size()), choice_(binary.size()), own_split_(binary.size()) {
+        // Areas relative to the root's extent: scale-free, never overflowing (normalised_half_area).
+        const Vec3<T> e = binary[0].bounds.extent();
+        const T unit = std::max({e.x, e.y, e.z, std::numeric_limits<T>::min()});
+        // Children come after their parent (depth first, children adjacent): visit backwards.
+        for (std::size_t n = binary.size(); n-- > 0;) {
+            const BvhNode<T>& node = binary[n];
+            const double area = double(normalised_half_area(node.bounds, unit));
+            std::array<float, W>& c = cost_[n];
+            if (node.is_leaf()) {
+                c.fill(float(leaf_cost * area * double((node.count + leaf_block - 1) / leaf_block)));
+                continue;
+            }
+            const std::array<float, W>& left = cost_[node.index];
+            const std::array<float, W>& right = cost_[node.index + 1];
+            std::array<float, W> spread{};  // spread[j - 1]: both children within j slots, j >= 2
+            std::array<std::uint8_t, W> split{};
+            for (int j = 2; j <= W; ++j) {
+                float best = std::numeric_limits<float>::infinity();
+                for (int k = 1; k < j; ++k) {
+                    const float v = left[k - 1] + right[j - k - 1];
+                    if (v < best) best = v, split[j - 1] = std::uint8_t(k);
+                }
+                spread[j - 1] = best;
+            }
+            c[0] = float(node_cost * area) + spread[W - 1];  // a wide node of its own
+            choice_[n][0] = 0;
+            for (int i = 2; i <= W; ++i) {
+                const bool spread_wins = spread[i - 1] < c[i - 2];
+                c[i - 1] = spread_wins ? spread[i - 1] : c[i - 2];
+                choice_[n][i - 1] = spread_wins ? split[i - 1] : 0;
+            }
+            own_split_[n] = split[W - 1];
+        }
+    }
+
+    /// The treelet of the wide node that inner binary node n becomes.
+    Treelet<W> treelet(std::uint32_t n) const {
+        Treelet<W> t;
+        add_bit(t, 1);
+        const int k = own_split_[n];
+        expand(binary_[n].index, k, t);
+        expand(binary_[n].index + 1, W - k, t);
+        return t;
+    }
+
+private:
+    static void add_bit(Treelet<W>& t, int bit) { t.shape |= std::uint16_t(bit << t.shape_bits++); }
+
+    void expand(std::uint32_t n, int slots, Treelet<W>& t) const {
+        while (slots > 1 && choice_[n][slots - 1] == 0) --slots;
+        if (slots == 1 || binary_[n].is_leaf()) {
+            add_bit(t, 0);
+            t.child[t.size++] = n;
+            return;
+        }
+        add_bit(t, 1);
+        const int k = choice_[n][slots - 1];
+        expand(binary_[n].index, k, t);
+        expand(binary_[n].index + 1, slots - k, t);
+    }
+
+    const std::vector<BvhNode<T>>& binary_;
+    std::vector<std::array<float, W>> cost_;
+    /// For i >= 2 slots: 0 when i - 1 are as good, else the slots given to the left child.
+    std::vector<std::array<std::uint8_t, W>> choice_;
+    std::vector<std::uint8_t> own_split_;  ///< slots of the left child when n is a wide node of its own
+};
+
+/// Writes the octant orders into `node.meta` (its counts must be set already): for octant o
+/// the used lanes sorted by the centre of their box projected on the octant's diagonal
+/// (+1 or -1 per axis, the sign of the ray direction), unused lanes last.
+template <class T, int W>
+void set_octant_orders(WideNode<T, W>& node) {
+    constexpr int bits = WideNode<T, W>::order_bits;
+    for (int lane = 0; lane < W; ++lane) node.meta[lane] &= 0xff000000u;
+    for (int octant = 0; octant < 8; ++octant) {
+        std::array<int, W> order;
+        std::array<double, W> key;
+        for (int lane = 0; lane < W; ++lane) {
+            order[lane] = lane;
+            if (!node.used(lane)) {
+                key[lane] = std::numeric_limits<double>::infinity();
+                continue;
+            }
+            // Centres in double: no overflow for any finite float or double box.
+            const double cx = double(node.lo_x[lane]) / 2 + double(node.hi_x[lane]) / 2;
+            const double cy = double(node.lo_y[lane]) / 2 + double(node.hi_y[lane]) / 2;
+            const double cz = double(node.lo_z[lane]) / 2 + double(node.hi_z[lane]) / 2;
+            key[lane] = (octant & 1 ? -cx : cx) + (octant & 2 ? -cy : cy) + (octant & 4 ? -cz : cz);
+        }
+        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
+        for (int position = 0; position < W; ++position)
+            node.meta[position] |= std::uint32_t(order[position]) << (bits * octant);
+    }
+}
+
+/// The wide tree of a binary tree: nodes, root first, each node's inner children adjacent,
+/// and each node's treelet shape.
+template <class T, int W>
+struct WideTree {
+    HugePageVector<WideNode<T, W>> nodes;
+    std::vector<std::uint16_t> shapes;
+
+    void clear() {
+        nodes.clear();
+        shapes.clear();
+    }
+    std::size_t memory_bytes() const {
+        return HugePageAllocator<WideNode<T, W>>::allocated_bytes(nodes.capacity()) +
+               shapes.capacity() * sizeof(std::uint16_t);
+    }
+};
+
+/// Converts the binary tree `binary` (root first, children adjacent, as the builder makes it)
+/// into `out`. A leaf child gets index `leaf_index(binary node index)` and its primitive
+/// count (<= 255). `node_cost` and `leaf_cost` weigh a wide node test against a leaf block's.
+template <class T, int W, class LeafIndex>
+void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double node_cost, double leaf_cost,
+              std::size_t leaf_block, LeafIndex&& leaf_index) {
+    out.clear();
+    if (binary.empty()) return;
+    if (binary[0].is_leaf()) {  // a tree of one leaf: the root node has one child
+        WideNode<T, W> root;
+        root.clear();
+        root.set_box(0, binary[0].bounds);
+        root.index[0] = leaf_index(std::uint32_t(0));
+        root.meta[0] = binary[0].count << 24;
+        set_octant_orders(root);
+        out.nodes.push_back(root);
+        out.shapes.push_back(0);  // the root itself is the only child
+        return;
+    }
+    const SahGrouping<T, W> grouping(binary, node_cost, leaf_cost, leaf_block);
+    // Counted first, so that the nodes get an exact allocation (a vector grown by doubling
+    // held up to twice the memory).
+    std::size_t count = 0;
+    for (std::vector<std::uint32_t> todo{0}; !todo.empty();) {
+        const Treelet<W> t = grouping.treelet(todo.back());
+        todo.pop_back();
+        ++count;
+        for (int lane = 0; lane < t.size; ++lane)
+            if (!binary[t.child[lane]].is_leaf()) todo.push_back(t.child[lane]);
+    }
+    reserve_huge(out.nodes, count, true);
+    out.shapes.reserve(count);
+    struct Pending {
+        std::uint32_t wide, binary;
+    };
+    std::vector<Pending> stack{{0, 0}};
+    out.nodes.emplace_back();
+    out.shapes.emplace_back();
+    while (!stack.empty()) {
+        const Pending p = stack.back();
+        stack.pop_back();
+        const Treelet<W> t = grouping.treelet(p.binary);
+        WideNode<T, W> node;
+        node.clear();
+        std::array<Pending, W> inner;
+        int inner_count = 0;
+        for (int lane = 0; lane < t.size; ++lane) {
+            const BvhNode<T>& child = binary[t.child[lane]];
+            node.set_box(lane, child.bounds);
+            if (child.is_leaf()) {
+                node.index[lane] = leaf_index(t.child[lane]);
+                node.meta[lane] = child.count << 24;
+            } else {
+                node.index[lane] = std::uint32_t(out.nodes.size());
+                inner[inner_count++] = {std::uint32_t(out.nodes.size()), t.child[lane]};
+                out.nodes.emplace_back();
+                out.shapes.emplace_back();
+            }
+        }
+        set_octant_orders(node);
+        out.nodes[p.wide] = node;
+        out.shapes[p.wide] = t.shape;
+        for (int i = inner_count; i-- > 0;) stack.push_back(inner[i]);
+    }
+}
+
+/// The binary tree that `tree` was collapsed from, node for node in the builder's order (root
+/// first; a node's two children appended together, then the left subtree, then the right).
+/// Leaf boxes are the wide nodes' lanes, inner boxes the unions of their children's, as the
+/// builder's are; leaves index the primitives in leaf order.
+template <class T, int W>
+std::vector<BvhNode<T>> materialize_binary(const WideTree<T, W>& tree) {
+    std::vector<BvhNode<T>> out;
+    if (tree.nodes.empty()) return out;
+    out.reserve(2 * tree.nodes.size() * W);
+    std::uint32_t next_leaf_first = 0;
+    struct Cursor {
+        std::uint32_t wide;
+        int bit, lane;
+    };
+    // Emits the binary node at the cursor (preorder bit `bit` of wide node `wide`, whose next
+    // child is `lane`) into out[slot]; returns its box. Recursion as deep as the binary tree.
+    const auto emit = [&](auto& self, Cursor& c, std::size_t slot) -> Aabb<T> {
+        const WideNode<T, W>& node = tree.nodes[c.wide];
+        const bool inner = tree.shapes[c.wide] >> c.bit++ & 1u;
+        if (inner) {
+            const std::uint32_t first = std::uint32_t(out.size());
+            out.emplace_back();
+            out.emplace_back();
+            const Aabb<T> left = self(self, c, first);  // in this order: the cursor moves
+            const Aabb<T> box = merge(left, self(self, c, first + 1));
+            out[slot] = {box, first, 0};
+            return box;
+        }
+        const int lane = c.lane++;
+        if (node.is_leaf(lane)) {
+            const std::uint32_t count = node.count(lane);
+            out[slot] = {node.box(lane), next_leaf_first, count};
+            next_leaf_first += count;
+            return node.box(lane);
+        }
+        Cursor child{node.index[lane], 0, 0};  // its treelet's root is this binary node
+        return self(self, child, slot);
+    };
+    out.emplace_back();
+    Cursor root{0, 0, 0};
+    emit(emit, root, 0);
+    return out;
+}
+
+}  // namespace bvh::detail

@@ -1,0 +1,478 @@
+// One kernel set of the traversal: the box test of a wide node, the test of a triangle pack,
+// and the one front-to-back walk that every query runs. kernels.hpp includes this file once
+// per set, each time in its own namespace (BVH_KERNEL_NS) and, for sets beyond the
+// compiler's flags, under a target pragma; BVH_KERNEL_LEVEL says what the set may use.
+// No include guard: this file is meant to be included once per kernel set.
+
+namespace bvh::detail::BVH_KERNEL_NS {
+
+/// opaque() for vector registers (see platform.hpp).
+template <class V>
+BVH_ALWAYS_INLINE V opaque_vector(V x) {
+#if defined(__GNUC__) || defined(__clang__)
+    __asm__("" : "+x"(x));
+#endif
+    return x;
+}
+
+#include "bvh/detail/simd.inl"
+
+// ---------------------------------------------------------------------------------------
+// Ray against the W boxes of a wide node: the slab test of ray_box.hpp lane by lane.
+
+template <class T, int W>
+struct NodeRay {
+    using V = vec<T, W>;
+    static constexpr T pad = 1 + 2 * gamma_bound<T>(3);
+    V origin_x, origin_y, origin_z;
+    V inverse_x, inverse_y, inverse_z;  ///< 1 / direction, for the near planes
+    V far_x, far_y, far_z;              ///< the same times pad (tmin >= 0), for the far planes
+    V tmin, tfar;                       ///< tfar: padded_far(tmax) (tmin >= 0), else tmax
+    std::size_t near_x, near_y, near_z, far_offset_x, far_offset_y, far_offset_z;
+    int octant;
+    /// tmin < 0: exits may be negative, and the pad cannot be folded into the reciprocal
+    /// (it would pull a negative exit towards the start); each exit is padded as BoxRay does.
+    bool signed_exits;
+
+    explicit NodeRay(const Ray<T>& ray) : signed_exits(ray.tmin < 0) {
+        const Vec3<T> inverse = T(1) / ray.direction;
+        const Vec3<T> far = signed_exits ? inverse : inverse * pad;
+        origin_x = splat_as<T, W>(ray.origin.x), origin_y = splat_as<T, W>(ray.origin.y);
+        origin_z = splat_as<T, W>(ray.origin.z);
+        inverse_x = splat_as<T, W>(inverse.x), inverse_y = splat_as<T, W>(inverse.y);
+        inverse_z = splat_as<T, W>(inverse.z);
+        far_x = splat_as<T, W>(far.x), far_y = splat_as<T, W>(far.y), far_z = splat_as<T, W>(far.z);
+        tmin = splat_as<T, W>(ray.tmin);
+        // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
+        const bool nx = std::signbit(inverse.x), ny = std::signbit(inverse.y), nz = std::signbit(inverse.z);
+        using Node = WideNode<T, W>;
+        near_x = Node::plane_offset(0, nx), far_offset_x = Node::plane_offset(0, !nx);
+        near_y = Node::plane_offset(1, ny), far_offset_y = Node::plane_offset(1, !ny);
+        near_z = Node::plane_offset(2, nz), far_offset_z = Node::plane_offset(2, !nz);
+        octant = int(nx) | int(ny) << 1 | int(nz) << 2;
+        set_tmax(ray.tmax);
+    }
+
+    void set_tmax(T tmax) { tfar = splat_as<T, W>(signed_exits ? tmax : BoxRay<T>::padded_far(tmax)); }
+
+    /// Bit i set when the ray meets child i's box within [tmin, tmax] (exit padded by
+    /// 1 + 2 gamma(3), Ize 2013); entry holds the entry distances. Unused lanes hold the
+    /// empty box, whose entry is +inf.
+    BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, V& entry) const {
+        const char* base = reinterpret_cast<const char*>(&node);
+        const auto planes = [base](std::size_t offset) { return load_as<T, W>(reinterpret_cast<const T*>(base + offset)); };
+        const V enter_x = (planes(near_x) - origin_x) * inverse_x;
+        const V enter_y = (planes(near_y) - origin_y) * inverse_y;
+        const V enter_z = (planes(near_z) - origin_z) * inverse_z;
+        const V exit_x = (planes(far_offset_x) - origin_x) * far_x;
+        const V exit_y = (planes(far_offset_y) - origin_y) * far_y;
+        const V exit_z = (planes(far_offset_z) - origin_z) * far_z;
+        // NaN-aware (0 * inf from an origin on a plane): the running bound is the second operand.
+        entry = vmax(enter_z, vmax(enter_y, vmax(enter_x, tmin)));
+        V exit = vmin(exit_z, vmin(exit_y, vmin(exit_x, tfar)));
+        if (signed_exits) exit = vmax(exit * splat_as<T, W>(pad), exit * splat_as<T, W>(2 - pad));
+        return bits(cmp_le(entry, exit));
+    }
+};
+
+/// A box against the W boxes of a wide node: bit i set when they overlap (closed boxes).
+template <class T, int W>
+struct NodeRegion {
+    using V = vec<T, W>;
+    V min_x, min_y, min_z, max_x, max_y, max_z;
+    explicit NodeRegion(const Aabb<T>& region)
+        : min_x(splat_as<T, W>(region.min.x)), min_y(splat_as<T, W>(region.min.y)),
+          min_z(splat_as<T, W>(region.min.z)), max_x(splat_as<T, W>(region.max.x)),
+          max_y(splat_as<T, W>(region.max.y)), max_z(splat_as<T, W>(region.max.z)) {}
+    BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node) const {
+        const auto m = cmp_le(load_as<T, W>(node.lo_x), max_x) & cmp_le(min_x, load_as<T, W>(node.hi_x)) &
+                       cmp_le(load_as<T, W>(node.lo_y), max_y) & cmp_le(min_y, load_as<T, W>(node.hi_y)) &
+                       cmp_le(load_as<T, W>(node.lo_z), max_z) & cmp_le(min_z, load_as<T, W>(node.hi_z));
+        return bits(m);
+    }
+};
+
+// ---------------------------------------------------------------------------------------
+// Ray against the four triangles of a pack: WatertightRay's arithmetic, lane by lane.
+
+template <class T>
+struct PackRay {
+    using V = vec<T, 4>;
+    using D = vec<double, 4>;
+    V origin_x, origin_y, origin_z, shear_x, shear_y;
+    D shear_z;
+    std::size_t offset_x, offset_y, offset_z;  ///< byte offsets of axes kx, ky, kz in a vertex's lanes
+    WatertightRay<T> scalar;                   ///< the same ray, for the per-lane tail
+
+    explicit PackRay(const Ray<T>& ray) : scalar(ray) {
+        origin_x = splat_as<T, 4>(scalar.origin_x), origin_y = splat_as<T, 4>(scalar.origin_y);
+        origin_z = splat_as<T, 4>(scalar.origin_z);
+        shear_x = splat_as<T, 4>(scalar.shear_x), shear_y = splat_as<T, 4>(scalar.shear_y);
+        shear_z = splat_as<double, 4>(double(scalar.shear_z));
+        offset_x = TrianglePack<T>::offset(0, scalar.kx), offset_y = TrianglePack<T>::offset(0, scalar.ky);
+        offset_z = TrianglePack<T>::offset(0, scalar.kz);
+    }
+
+    /// The edge functions, determinant and t numerator of the four lanes in double;
+    /// returns the lanes that pass the sign test.
+    struct Lanes {
+        alignas(32) double u[4], v[4], w[4], det[4], t[4];
+    };
+    BVH_ALWAYS_INLINE unsigned intersect(const TrianglePack<T>& pack, Lanes& out) const {
+        const char* base = reinterpret_cast<const char*>(&pack);
+        constexpr std::size_t vertex = TrianglePack<T>::offset(1, 0);
+        const auto at = [base](std::size_t offset) { return load_as<T, 4>(reinterpret_cast<const T*>(base + offset)); };
+        const V akz = at(offset_z) - origin_z, bkz = at(vertex + offset_z) - origin_z,
+                ckz = at(2 * vertex + offset_z) - origin_z;
+        const V ax = (at(offset_x) - origin_x) - shear_x * akz, ay = (at(offset_y) - origin_y) - shear_y * akz;
+        const V bx = (at(vertex + offset_x) - origin_x) - shear_x * bkz,
+                by = (at(vertex + offset_y) - origin_y) - shear_y * bkz;
+        const V cx = (at(2 * vertex + offset_x) - origin_x) - shear_x * ckz,
+                cy = (at(2 * vertex + offset_y) - origin_y) - shear_y * ckz;
+        // Edge functions as WatertightRay::edge_function: exact in double for float input.
+        const D Ax = to_double(ax), Ay = to_double(ay), Bx = to_double(bx), By = to_double(by),
+                Cx = to_double(cx), Cy = to_double(cy);
+        const D u = Cx * By - Cy * Bx, v = Ax * Cy - Ay * Cx, w = Bx * Ay - By * Ax;
+        const D zero = splat_as<double, 4>(0.0);
+        const auto negative = cmp_lt(u, zero) | cmp_lt(v, zero) | cmp_lt(w, zero);
+        const auto positive = cmp_gt(u, zero) | cmp_gt(v, zero) | cmp_gt(w, zero);
+        const D det = (u + v) + w;
+        const unsigned candidates = bits(and_not(cmp_nonzero(det), negative & positive));
+        if (BVH_LIKELY(candidates == 0)) return 0;
+        const D az = shear_z * to_double(akz), bz = shear_z * to_double(bkz), cz = shear_z * to_double(ckz);
+        store(out.t, ((u * az + v * bz) + w * cz) / det);
+        store(out.det, det);
+        store(out.v, v);
+        store(out.w, w);
+        return candidates;
+    }
+
+    /// The hit of lane `lane`, after intersect() named it a candidate: the same checks and
+    /// roundings as WatertightRay::intersect.
+    BVH_ALWAYS_INLINE std::optional<Hit<T>> hit(const TrianglePack<T>& pack, const Lanes& lanes, int lane, T tmax) const {
+        return scalar.finish(lanes.t[lane], lanes.det[lane], lanes.v[lane], lanes.w[lane], tmax,
+                             [&] { return pack.triangle(lane); });
+    }
+};
+
+// ---------------------------------------------------------------------------------------
+// The walk.
+
+/// Children waiting to be visited, with their keys (entry distance for rays). At most W - 1
+/// per level of the current path (<= 64 levels) plus W written by one push.
+template <class T, int W>
+struct WalkStack {
+    static constexpr int capacity = 64 * (W - 1) + W;
+    std::uint32_t index[capacity];
+    std::uint32_t meta[capacity];
+    T key[capacity];
+    int size = 0;
+};
+
+/// Lanes of the set bits of an 8-bit mask, highest first, 3 bits each: the push order.
+struct DescendingLanes {
+    std::uint32_t packed[256];
+    constexpr DescendingLanes() : packed{} {
+        for (unsigned m = 0; m < 256; ++m) {
+            std::uint32_t value = 0;
+            int position = 0;
+            for (int lane = 7; lane >= 0; --lane)
+                if (m >> lane & 1u) value |= std::uint32_t(lane) << (3 * position++);
+            packed[m] = value;
+        }
+    }
+};
+inline constexpr DescendingLanes descending_lanes{};
+
+/// Pushes the children of `node` in `hits` (at least two) so that the first in visiting order
+/// is popped first, then pops it into (index, meta).
+template <Order order_by, class T, int W>
+BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, const vec<T, W>& keys, int octant,
+                                     WalkStack<T, W>& stack, std::uint32_t& index, std::uint32_t& meta) {
+#if BVH_KERNEL_LEVEL >= BVH_LEVEL_AVX2
+    if constexpr (std::is_same_v<T, float> && W == 8 && order_by != Order::keys) {
+        // All eight lanes are stored at once in push order; only the hit ones count.
+        const __m256i meta_lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(node.meta));
+        const __m256i shifts = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
+        const __m256i seven = _mm256_set1_epi32(7);
+        __m256i order;
+        if constexpr (order_by == Order::octant) {
+            const __m256i by_octant = _mm256_and_si256(_mm256_srl_epi32(meta_lanes, _mm_cvtsi32_si128(3 * octant)), seven);
+            const __m256i lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
+            const __m256i hit_lanes = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(hits)), lane_bits), lane_bits);
+            const unsigned hits_in_order = unsigned(_mm256_movemask_ps(
+                _mm256_castsi256_ps(_mm256_permutevar8x32_epi32(hit_lanes, by_octant))));
+            const __m256i positions = _mm256_and_si256(
+                _mm256_srlv_epi32(_mm256_set1_epi32(int(descending_lanes.packed[hits_in_order])), shifts), seven);
+            order = _mm256_permutevar8x32_epi32(by_octant, positions);
+        } else {
+            order = _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(int(descending_lanes.packed[hits])), shifts), seven);
+        }
+        const __m256i index_lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(node.index));
+        const int top = stack.size;
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.index + top), _mm256_permutevar8x32_epi32(index_lanes, order));
+        _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.meta + top), _mm256_permutevar8x32_epi32(meta_lanes, order));
+        _mm256_storeu_ps(stack.key + top, _mm256_permutevar8x32_ps(keys.v, order));
+        stack.size = top + popcount(hits) - 1;
+        index = stack.index[stack.size];
+        meta = stack.meta[stack.size];
+        return;
+    }
+#endif
+    alignas(64) T key[W];
+    store(key, keys);
+    int lanes[W];  // visiting order
+    int n = 0;
+    for (int position = 0; position < W; ++position) {
+        const int lane = order_by == Order::octant ? node.ordered_lane(octant, position) : position;
+        if (!(hits >> lane & 1u)) continue;
+        int at = n++;
+        if constexpr (order_by == Order::keys)
+            for (; at > 0 && key[lanes[at - 1]] > key[lane]; --at) lanes[at] = lanes[at - 1];
+        lanes[at] = lane;
+    }
+    int top = stack.size;
+    for (int i = n - 1; i >= 0; --i) {
+        const int lane = lanes[i];
+        stack.index[top] = node.index[lane];
+        stack.meta[top] = node.meta[lane];
+        stack.key[top] = key[lane];
+        ++top;
+    }
+    stack.size = top - 1;
+    index = stack.index[stack.size];
+    meta = stack.meta[stack.size];
+}
+
+/// Starts fetching what a child refers to: the wide node, or the leaf's first entry.
+template <class T, int W, class Leaf>
+BVH_ALWAYS_INLINE void prefetch_children(const WideNode<T, W>* nodes, const WideNode<T, W>& node, unsigned hits,
+                                         const Leaf& leaf) {
+    for (unsigned m = hits; m != 0; m &= m - 1) {
+        const int lane = countr_zero(m);
+        if (node.is_leaf(lane)) {
+            leaf.prefetch(node.index[lane]);
+        } else {
+            const char* p = reinterpret_cast<const char*>(nodes + node.index[lane]);
+            for (std::size_t line = 0; line < sizeof(WideNode<T, W>); line += 64) prefetch(p + line);
+        }
+    }
+}
+
+/// The front-to-back walk every query runs, from the root (node 0). `test` gives the children
+/// of a node that the walk enters (`unsigned intersect(const WideNode&, vec<T, W>& keys)`),
+/// `cutoff()` the largest key still worth popping and `octant()` the order to use; `leaf`
+/// is called with (first entry, count) of each leaf reached and returns true to stop (it may
+/// lower the cutoff) and prefetch(first entry) may start loading a leaf. Stack of
+/// WalkStack's fixed size, no recursion or allocation.
+template <Order order_by, class T, int W, class Test, class Leaf, class Counters>
+BVH_ALWAYS_INLINE void walk(const WideNode<T, W>* nodes, const Test& test, Leaf& leaf, Counters& counters) {
+    WalkStack<T, W> stack;
+    std::uint32_t index = 0, meta = 0;  // the root, an inner node
+    for (;;) {
+        while (WideNode<T, W>::count_of(meta) == 0) {
+            const WideNode<T, W>& node = nodes[index];
+            vec<T, W> keys;
+            const unsigned hits = test.intersect(node, keys);
+            counters.node(W);
+            if (hits == 0) goto pop;
+            if ((hits & (hits - 1)) == 0) {
+                const int lane = countr_zero(hits);
+                index = node.index[lane];
+                meta = node.meta[lane];
+                continue;
+            }
+            // Children fetched before they are needed: the walk of an incoherent ray is a chain
+            // of cache misses otherwise (bunny incoherent rays: 4 % less time).
+            prefetch_children(nodes, node, hits, leaf);
+            push_children<order_by>(node, hits, keys, test.octant(), stack, index, meta);
+        }
+        {
+            const std::uint32_t count = WideNode<T, W>::count_of(meta);
+            counters.leaf(count);
+            if (leaf(index, count)) return;
+        }
+    pop:
+        do {
+            if (stack.size == 0) return;
+            --stack.size;
+        } while (stack.key[stack.size] > test.cutoff());
+        index = stack.index[stack.size];
+        meta = stack.meta[stack.size];
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// Ray queries on triangle packs.
+
+/// NodeRay as a walk test: cut-off at the padded tmax, like the box test itself.
+template <class T, int W>
+struct RayTest {
+    NodeRay<T, W> node_ray;
+    T cut;
+    explicit RayTest(const Ray<T>& ray) : node_ray(ray), cut(BoxRay<T>::padded_far(ray.tmax)) {}
+    BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
+        return node_ray.intersect(node, keys);
+    }
+    T cutoff() const { return cut; }
+    int octant() const { return node_ray.octant; }
+    void set_tmax(T tmax) {
+        node_ray.set_tmax(tmax);
+        cut = BoxRay<T>::padded_far(tmax);
+    }
+};
+
+/// The nearest hit among the packs the walk reaches; the watertight set-up is made at the
+/// first leaf (a ray that misses every leaf does not pay for it).
+template <class T, int W, bool Any>
+struct PackLeaf {
+    const TrianglePack<T>* packs;
+    const Ray<T>& ray;
+    RayTest<T, W>& test;
+    std::optional<PackRay<T>> pack_ray;
+    std::optional<Hit<T>> best;
+
+    BVH_ALWAYS_INLINE void prefetch(std::uint32_t first) const {
+        const char* p = reinterpret_cast<const char*>(packs + first);
+        for (std::size_t line = 0; line < sizeof(TrianglePack<T>); line += 64) detail::prefetch(p + line);
+    }
+    BVH_ALWAYS_INLINE bool operator()(std::uint32_t first, std::uint32_t count) {
+        if (BVH_UNLIKELY(!pack_ray)) pack_ray.emplace(ray);
+        const T tmax_before = best ? best->t : ray.tmax;
+        T tmax = tmax_before;
+        for (std::uint32_t p = first, last = first + packs_for(count); p < last; ++p) {
+            typename PackRay<T>::Lanes lanes;
+            unsigned candidates = pack_ray->intersect(packs[p], lanes);
+            for (; candidates != 0; candidates &= candidates - 1) {
+                const int lane = countr_zero(candidates);
+                auto hit = pack_ray->hit(packs[p], lanes, lane, tmax);
+                if (!hit || (best && !(hit->t < best->t))) continue;
+                hit->primitive = packs[p].id[lane];
+                best = hit;
+                if constexpr (Any) return true;
+                tmax = hit->t;
+            }
+        }
+        if (tmax != tmax_before) test.set_tmax(tmax);
+        return false;
+    }
+};
+
+/// The entry points of this kernel set, as static members so that a caller holding the set's
+/// type (from with_kernels) reaches all of them.
+struct Set {
+#if BVH_KERNEL_LEVEL == BVH_LEVEL_AVX2
+    static constexpr Isa isa = Isa::avx2;
+#elif BVH_KERNEL_LEVEL == BVH_LEVEL_SSE2
+    static constexpr Isa isa = Isa::sse2;
+#else
+    static constexpr Isa isa = Isa::scalar;
+#endif
+
+    template <class T, int W, class Counters>
+    static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
+                                             const Ray<T>& ray, Counters& counters) {
+        RayTest<T, W> test(ray);
+        PackLeaf<T, W, false> leaf{packs, ray, test, std::nullopt, std::nullopt};
+        walk<Order::octant>(nodes, test, leaf, counters);
+        return leaf.best;
+    }
+
+    /// Children in lane order: an occlusion ray stops at any hit, so sorting would buy little.
+    template <class T, int W, class Counters>
+    static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
+                        Counters& counters) {
+        RayTest<T, W> test(ray);
+        PackLeaf<T, W, true> leaf{packs, ray, test, std::nullopt, std::nullopt};
+        walk<Order::lanes>(nodes, test, leaf, counters);
+        return leaf.best.has_value();
+    }
+
+    /// The walk for a ray with any leaf callback: `leaf(first, count, tmax)` may lower tmax
+    /// (the current one, in and out) to cut off farther boxes, and returns true to stop.
+    template <Order order_by, class T, int W, class LeafFn, class Counters>
+    static void walk_ray(const WideNode<T, W>* nodes, const Ray<T>& ray, LeafFn& leaf_fn, Counters& counters) {
+        RayTest<T, W> test(ray);
+        struct Leaf {
+            LeafFn& fn;
+            RayTest<T, W>& test;
+            T tmax;
+            void prefetch(std::uint32_t first) const { fn.prefetch(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count) {
+                const T before = tmax;
+                const bool stop = fn(first, count, tmax);
+                if (tmax != before) test.set_tmax(tmax);
+                return stop;
+            }
+        } leaf{leaf_fn, test, ray.tmax};
+        walk<order_by>(nodes, test, leaf, counters);
+    }
+
+    /// The walk for a region: every child whose box overlaps it, in lane order.
+    template <class T, int W, class Leaf>
+    static void walk_region(const WideNode<T, W>* nodes, const Aabb<T>& region, Leaf& leaf) {
+        struct Test {
+            NodeRegion<T, W> region;
+            BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
+                keys = splat_as<T, W>(T(0));
+                return region.intersect(node);
+            }
+            T cutoff() const { return std::numeric_limits<T>::infinity(); }
+            int octant() const { return 0; }
+        } test{NodeRegion<T, W>(region)};
+        ::bvh::detail::NoCounters counters;
+        walk<Order::lanes>(nodes, test, leaf, counters);
+    }
+
+    /// The walk for a user's node visitor, box by box: enter(box, key) per used lane, children
+    /// visited in the order of their keys (ties: lane order).
+    template <class T, int W, class Visitor, class Leaf>
+    static void walk_visitor(const WideNode<T, W>* nodes, Visitor& visitor, Leaf& leaf) {
+        struct Test {
+            Visitor& visitor;
+            BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
+                alignas(64) T key[W];
+                unsigned hits = 0;
+                if constexpr (has_enter_wide<Visitor, WideNode<T, W>, T>::value) {
+                    for (int lane = 0; lane < W; ++lane) key[lane] = std::numeric_limits<T>::infinity();
+                    hits = visitor.enter_wide(node, key) & ((1u << W) - 1);
+                } else {
+                    for (int lane = 0; lane < W; ++lane) {
+                        key[lane] = std::numeric_limits<T>::infinity();
+                        if (node.used(lane) && visitor.enter(node.box(lane), key[lane])) hits |= 1u << lane;
+                    }
+                }
+                keys = load_as<T, W>(key);
+                return hits;
+            }
+            T cutoff() const { return visitor.cutoff(); }
+            int octant() const { return 0; }
+        } test{visitor};
+        ::bvh::detail::NoCounters counters;
+        walk<Order::keys>(nodes, test, leaf, counters);
+    }
+
+    /// The box test of one wide node on its own (for tests): the ray prepared as the walk
+    /// prepares it, then tmax lowered to `tmax` as a hit would; entry distances into `entry`.
+    template <class T, int W>
+    static unsigned intersect_node(const Ray<T>& ray, T tmax, const WideNode<T, W>& node, T* entry) {
+        NodeRay<T, W> node_ray(ray);
+        if (tmax != ray.tmax) node_ray.set_tmax(tmax);
+        vec<T, W> keys;
+        const unsigned hits = node_ray.intersect(node, keys);
+        store(entry, keys);
+        return hits;
+    }
+
+    /// The pack test of one lane on its own (for tests): the hit the walk would take from it.
+    template <class T>
+    static std::optional<Hit<T>> intersect_pack(const Ray<T>& ray, const TrianglePack<T>& pack, int lane) {
+        const PackRay<T> pack_ray(ray);
+        typename PackRay<T>::Lanes lanes;
+        const unsigned candidates = pack_ray.intersect(pack, lanes);
+        if (!(candidates >> lane & 1u)) return std::nullopt;
+        return pack_ray.hit(pack, lanes, lane, ray.tmax);
+    }
+};
+
+}  // namespace bvh::detail::BVH_KERNEL_NS

@@ -1,0 +1,173 @@
+#pragma once
+/// \file platform.hpp
+/// Compiler hints, and the one place that decides which SIMD instruction sets the traversal
+/// kernels are compiled for and which one a tree runs.
+///
+/// Every tree runs one kernel set, chosen when it is built (BuildOptions::isa):
+///   - `scalar`: portable C++, no intrinsics (also what -DBVH_NO_SIMD gives everywhere);
+///   - `sse2`: x86-64's baseline (MSVC: _M_X64);
+///   - `avx2`: AVX2 (the traversal uses no fused multiply-add: see opaque()).
+/// The kernels the compiler's flags allow are compiled as usual. On x86-64 with GCC or Clang,
+/// the AVX2 kernels are compiled as well when the flags do not include AVX2 (per-function
+/// targets, see kernels.hpp), and a CPU check picks them at build time: a program compiled
+/// for baseline x86-64 still traces with AVX2 on a CPU that has it. -DBVH_NO_DISPATCH turns
+/// that off. The memory layout is the same for every kernel set.
+
+#include <cstdint>
+
+#if defined(__GNUC__) || defined(__clang__)
+/// Per-node and per-primitive tests must be inlined into the traversal loop: g++ 12 kept the
+/// box test out of line, a call per box that was 26 % of the bunny's trace profile (perf).
+#define BVH_ALWAYS_INLINE inline __attribute__((always_inline))
+#define BVH_LIKELY(x) __builtin_expect(!!(x), 1)
+#define BVH_UNLIKELY(x) __builtin_expect(!!(x), 0)
+#elif defined(_MSC_VER)
+#define BVH_ALWAYS_INLINE __forceinline
+#define BVH_LIKELY(x) (x)
+#define BVH_UNLIKELY(x) (x)
+#else
+#define BVH_ALWAYS_INLINE inline
+#define BVH_LIKELY(x) (x)
+#define BVH_UNLIKELY(x) (x)
+#endif
+
+#if defined(__x86_64__) || defined(_M_X64)
+#define BVH_X86_64 1
+#endif
+
+// Kernel levels, lowest first. BVH_BASELINE_LEVEL: the best one the compiler's flags allow.
+#define BVH_LEVEL_SCALAR 0
+#define BVH_LEVEL_SSE2 1
+#define BVH_LEVEL_AVX2 2
+#if defined(BVH_NO_SIMD)
+#define BVH_BASELINE_LEVEL BVH_LEVEL_SCALAR
+#elif defined(__AVX2__) && (defined(__FMA__) || defined(_MSC_VER))
+#define BVH_BASELINE_LEVEL BVH_LEVEL_AVX2
+#elif defined(__SSE2__) || defined(BVH_X86_64)
+#define BVH_BASELINE_LEVEL BVH_LEVEL_SSE2
+#else
+#define BVH_BASELINE_LEVEL BVH_LEVEL_SCALAR
+#endif
+
+// Run-time dispatch to AVX2 kernels: x86-64, GCC or Clang (target pragmas and
+// __builtin_cpu_supports), flags below AVX2.
+#if !defined(BVH_NO_SIMD) && !defined(BVH_NO_DISPATCH) && defined(BVH_X86_64) && \
+    (defined(__GNUC__) || defined(__clang__)) && BVH_BASELINE_LEVEL < BVH_LEVEL_AVX2
+#define BVH_DISPATCH_AVX2 1
+#else
+#define BVH_DISPATCH_AVX2 0
+#endif
+
+// SSE2 kernels are compiled on every x86-64 build (also with AVX2 flags, where they are VEX
+// encoded), so that tests can compare each kernel set with the others on one machine.
+#if !defined(BVH_NO_SIMD) && defined(BVH_X86_64)
+#define BVH_HAVE_SSE2_KERNELS 1
+#else
+#define BVH_HAVE_SSE2_KERNELS 0
+#endif
+#define BVH_HAVE_AVX2_KERNELS (BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2 || BVH_DISPATCH_AVX2)
+
+namespace bvh {
+
+/// A kernel set of the traversal (see the file comment). `automatic` picks the best one this
+/// CPU runs among those compiled.
+enum class Isa : std::uint8_t { automatic, scalar, sse2, avx2 };
+
+inline const char* to_string(Isa isa) {
+    switch (isa) {
+        case Isa::automatic: return "automatic";
+        case Isa::scalar: return "scalar";
+        case Isa::sse2: return "sse2";
+        case Isa::avx2: return "avx2";
+    }
+    return "?";
+}
+
+/// True when kernels for `isa` are compiled into this program and this CPU can run them.
+inline bool isa_available(Isa isa) {
+    switch (isa) {
+        case Isa::automatic:
+        case Isa::scalar: return true;
+        case Isa::sse2: return BVH_HAVE_SSE2_KERNELS != 0;
+        case Isa::avx2:
+#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+            return true;
+#elif BVH_DISPATCH_AVX2
+        {
+            // Once per process: the answer cannot change.
+            static const bool cpu_has_avx2 = [] {
+                __builtin_cpu_init();
+                return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("bmi2");
+            }();
+            return cpu_has_avx2;
+        }
+#else
+            return false;
+#endif
+    }
+    return false;
+}
+
+/// `requested`, or for Isa::automatic the best available kernel set.
+inline Isa resolve_isa(Isa requested) {
+    if (requested != Isa::automatic) return requested;
+    if (isa_available(Isa::avx2)) return Isa::avx2;
+#if BVH_BASELINE_LEVEL >= BVH_LEVEL_SSE2
+    return Isa::sse2;
+#else
+    return Isa::scalar;
+#endif
+}
+
+namespace detail {
+
+/// Index of the lowest set bit of `x` (x != 0).
+BVH_ALWAYS_INLINE int countr_zero(unsigned x) {
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_ctz(x);
+#else
+    int n = 0;
+    while (!(x & 1u)) x >>= 1, ++n;
+    return n;
+#endif
+}
+
+BVH_ALWAYS_INLINE int popcount(unsigned x) {
+#if defined(__GNUC__) || defined(__clang__)
+    return __builtin_popcount(x);
+#else
+    int n = 0;
+    for (; x != 0; x &= x - 1) ++n;
+    return n;
+#endif
+}
+
+/// A hint to start loading the cache line of `p`.
+BVH_ALWAYS_INLINE void prefetch(const void* p) {
+#if defined(__GNUC__) || defined(__clang__)
+    __builtin_prefetch(p);
+#else
+    (void)p;
+#endif
+}
+
+}  // namespace detail
+
+/// Returns `x` unchanged, but the compiler cannot see that it came from a product: a
+/// multiplication followed by an addition is then never fused into one multiply-add. The
+/// watertight test needs each product rounded on its own, the same way in every kernel set,
+/// whatever -ffp-contract says (g++ fuses across statements by default where FMA exists).
+/// No instruction is emitted. MSVC does not contract without /fp:contract or /fp:fast.
+template <class V>
+BVH_ALWAYS_INLINE V opaque(V x) {
+#if (defined(__GNUC__) || defined(__clang__)) && defined(BVH_X86_64)
+    __asm__("" : "+x"(x));
+#elif (defined(__GNUC__) || defined(__clang__)) && defined(__aarch64__)
+    __asm__("" : "+w"(x));
+#elif defined(__GNUC__) || defined(__clang__)
+    __asm__("" : "+m"(x));  // through memory: slower, but holds on any target
+#endif
+    return x;
+}
+
+}  // namespace bvh
