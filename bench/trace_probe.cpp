@@ -4,9 +4,11 @@
 //
 // The benchmark's ray sets (side x side primary and incoherent rays, 128 x 128 by default as
 // in the bench, and shadow rays from the primary hits), traced by closest_hit / any_hit, ours
-// and Embree's (MEDIUM), best of `repetitions` one-thread CPU times each. A small soup
-// (soup2000) shows the ratios when both trees fit the caches. The last line is the cost of a
-// ray that misses the root box: preparing the ray and one box test.
+// and Embree's (MEDIUM), in `repetitions` rounds that alternate the two (one-thread CPU
+// time): the medians of each side's times and of the per-round ratios, so that a slow spell
+// of the machine weighs on both. A small soup (soup2000) shows the ratios when both trees fit
+// the caches. The last line is the cost of a ray that misses the scene's box: preparing the
+// ray and one node test.
 
 #include <time.h>
 
@@ -35,17 +37,17 @@ double thread_seconds() {
     return double(now.tv_sec) + 1e-9 * double(now.tv_nsec);
 }
 
-/// Best time over `repetitions` of trace(rays), which returns the hit count (kept, so the
-/// queries are not optimised away).
+/// Time of trace(rays), which returns the hit count (kept, so the queries are not optimised away).
 template <class Trace>
-double best_seconds(const Rays& rays, int repetitions, Trace&& trace, std::size_t& hits) {
-    double best = 1e30;
-    for (int k = 0; k < repetitions; ++k) {
-        const double start = thread_seconds();
-        hits = trace(rays);
-        best = std::min(best, thread_seconds() - start);
-    }
-    return best;
+double seconds(const Rays& rays, Trace&& trace, std::size_t& hits) {
+    const double start = thread_seconds();
+    hits = trace(rays);
+    return thread_seconds() - start;
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 template <class Tree>
@@ -71,7 +73,7 @@ int main(int argc, char** argv) try {
     }
     const std::vector<bvh::Triangle<float>> triangles = bench::load_scene_arg(argv[1]);
     const std::size_t side = argc > 2 ? std::stoul(argv[2]) : 128;  // as the bench
-    const int repetitions = argc > 3 ? std::stoi(argv[3]) : 15;
+    const int repetitions = std::max(1, argc > 3 ? std::stoi(argv[3]) : 15);
     bvh::BuildOptions options;
     options.threads = 1;
     const bvh::Bvh<bvh::Triangle<float>> tree(triangles, options);
@@ -86,28 +88,34 @@ int main(int argc, char** argv) try {
     const bench::EmbreeDevice device("threads=1");
     bench::EmbreeScene embree(device, triangles, RTC_BUILD_QUALITY_MEDIUM);
     embree.commit();
-    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16/32 bins, leaf 4) vs Embree MEDIUM\n",
-                argv[1], triangles.size(), side, side, repetitions);
+    std::printf("%s: %zu triangles, %zu x %zu rays, medians of %d alternating rounds, ours (default tree, %s "
+                "kernels) vs Embree MEDIUM\n",
+                argv[1], triangles.size(), side, side, repetitions, bvh::to_string(tree.isa()));
 #else
-    std::printf("%s: %zu triangles, %zu x %zu rays, best of %d, ours (binned SAH 16/32 bins, leaf 4); no Embree\n", argv[1],
-                triangles.size(), side, side, repetitions);
+    std::printf("%s: %zu triangles, %zu x %zu rays, medians of %d rounds, ours (default tree, %s kernels); no Embree\n",
+                argv[1], triangles.size(), side, side, repetitions, bvh::to_string(tree.isa()));
 #endif
     for (int set = 0; set < 4; ++set) {
         const Rays& rays = sets[set];
         if (rays.empty()) continue;
-        std::size_t hits = 0;
-        const double ours = best_seconds(rays, repetitions, [&](const Rays& r) {
-            return any[set] ? trace_any(tree, r) : trace_closest(tree, r);
-        }, hits);
-        std::printf("  %-19s %7zu rays %7zu hits  ours %7.2f Mrays/s %7.1f ns/ray", names[set], rays.size(), hits,
-                    double(rays.size()) / ours * 1e-6, ours / double(rays.size()) * 1e9);
+        std::size_t hits = 0, embree_hits = 0;
+        std::vector<double> ours, theirs, ratios;
+        for (int round = 0; round < repetitions; ++round) {
+            ours.push_back(seconds(rays, [&](const Rays& r) { return any[set] ? trace_any(tree, r) : trace_closest(tree, r); },
+                                   hits));
 #ifdef BVH_HAVE_EMBREE
-        std::size_t embree_hits = 0;
-        const double theirs = best_seconds(rays, repetitions, [&](const Rays& r) {
-            return any[set] ? trace_any(embree, r) : trace_closest(embree, r);
-        }, embree_hits);
-        std::printf("  Embree %7.2f Mrays/s %7.1f ns/ray  ratio %.2f%s", double(rays.size()) / theirs * 1e-6,
-                    theirs / double(rays.size()) * 1e9, theirs / ours, embree_hits == hits ? "" : "  (hit counts differ)");
+            theirs.push_back(seconds(
+                rays, [&](const Rays& r) { return any[set] ? trace_any(embree, r) : trace_closest(embree, r); }, embree_hits));
+            ratios.push_back(theirs.back() / ours.back());
+#endif
+        }
+        const double n = double(rays.size());
+        std::printf("  %-19s %7zu rays %7zu hits  ours %7.2f Mrays/s %7.1f ns/ray", names[set], rays.size(), hits,
+                    n / median(ours) * 1e-6, median(ours) / n * 1e9);
+#ifdef BVH_HAVE_EMBREE
+        std::printf("  Embree %7.2f Mrays/s %7.1f ns/ray  ratio %.2f (rounds %.2f..%.2f)%s", n / median(theirs) * 1e-6,
+                    median(theirs) / n * 1e9, median(ratios), *std::min_element(ratios.begin(), ratios.end()),
+                    *std::max_element(ratios.begin(), ratios.end()), embree_hits == hits ? "" : "  (hit counts differ)");
 #endif
         std::printf("\n");
     }

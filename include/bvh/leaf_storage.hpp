@@ -174,10 +174,8 @@ public:
         }
         return false;
     }
-    void prefetch(std::uint32_t first) const {
-        const char* p = reinterpret_cast<const char*>(packs_.data() + first);
-        for (std::size_t line = 0; line < sizeof(Pack); line += 64) detail::prefetch(p + line);
-    }
+    /// Where the leaf at pack `first` starts (for prefetching).
+    const void* address(std::uint32_t first) const { return packs_.data() + first; }
     std::size_t memory_bytes() const {
         return detail::HugePageAllocator<Pack>::allocated_bytes(packs_.capacity()) +
                first_.capacity() * sizeof(std::uint32_t);
@@ -247,7 +245,8 @@ public:
             if (f(primitives_[i], ids_[i])) return true;
         return false;
     }
-    void prefetch(std::uint32_t first) const { detail::prefetch(primitives_.data() + first); }
+    /// Where the leaf at `first` starts (for prefetching).
+    const void* address(std::uint32_t first) const { return primitives_.data() + first; }
     std::size_t memory_bytes() const {
         return primitives_.capacity() * sizeof(Primitive) + ids_.capacity() * sizeof(std::uint32_t);
     }

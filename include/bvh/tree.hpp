@@ -183,8 +183,8 @@ public:
         struct Leaf {
             const Storage& storage;
             NodeVisitor& visitor;
-            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
-            bool operator()(std::uint32_t first, std::uint32_t count) {
+            const void* address(std::uint32_t first) const { return storage.address(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count, Scalar&) {
                 return storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) { return visitor.leaf(p, id); });
             }
         } leaf{storage_, visitor};
@@ -205,7 +205,7 @@ public:
             const Storage& storage;
             Visitor& visitor;
             Ray<Scalar> ray;
-            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
+            const void* address(std::uint32_t first) const { return storage.address(first); }
             bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
                 const bool stop = storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) {
                     return bool(visitor(p, id, ray));
@@ -273,8 +273,8 @@ public:
             const Storage& storage;
             const Aabb<Scalar>& region;
             F& f;
-            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
-            bool operator()(std::uint32_t first, std::uint32_t count) {
+            const void* address(std::uint32_t first) const { return storage.address(first); }
+            bool operator()(std::uint32_t first, std::uint32_t count, Scalar&) {
                 return storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) {
                     if (!p.bounds().overlaps(region)) return false;
                     if constexpr (std::is_void_v<std::invoke_result_t<F&, const Primitive&, std::uint32_t>>) {
@@ -313,7 +313,7 @@ private:
             const Storage& storage;
             Prepared prepared;
             std::optional<Hit<Scalar>> best;
-            void prefetch(std::uint32_t first) const { storage.prefetch(first); }
+            const void* address(std::uint32_t first) const { return storage.address(first); }
             bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
                 const bool stop = storage.for_each_in_leaf(first, count, [&](const Primitive& p, std::uint32_t id) {
                     auto hit = p.intersect(prepared);

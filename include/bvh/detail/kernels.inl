@@ -166,7 +166,6 @@ struct WalkStack {
     std::uint32_t index[capacity];
     std::uint32_t meta[capacity];
     T key[capacity];
-    int size = 0;
 };
 
 /// Lanes of the set bits of an 8-bit mask, highest first, 3 bits each: the push order.
@@ -188,7 +187,7 @@ inline constexpr DescendingLanes descending_lanes{};
 /// is popped first, then pops it into (index, meta).
 template <Order order_by, class T, int W>
 BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, const vec<T, W>& keys, int octant,
-                                     WalkStack<T, W>& stack, std::uint32_t& index, std::uint32_t& meta) {
+                                     WalkStack<T, W>& stack, int& size, std::uint32_t& index, std::uint32_t& meta) {
 #if BVH_KERNEL_LEVEL >= BVH_LEVEL_AVX2
     if constexpr (std::is_same_v<T, float> && W == 8 && order_by != Order::keys) {
         // All eight lanes are stored at once in push order; only the hit ones count.
@@ -209,13 +208,13 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
             order = _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(int(descending_lanes.packed[hits])), shifts), seven);
         }
         const __m256i index_lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(node.index));
-        const int top = stack.size;
+        const int top = size;
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.index + top), _mm256_permutevar8x32_epi32(index_lanes, order));
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.meta + top), _mm256_permutevar8x32_epi32(meta_lanes, order));
         _mm256_storeu_ps(stack.key + top, _mm256_permutevar8x32_ps(keys.v, order));
-        stack.size = top + popcount(hits) - 1;
-        index = stack.index[stack.size];
-        meta = stack.meta[stack.size];
+        size = top + popcount(hits) - 1;
+        index = stack.index[size];
+        meta = stack.meta[size];
         return;
     }
 #endif
@@ -231,7 +230,7 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
             for (; at > 0 && key[lanes[at - 1]] > key[lane]; --at) lanes[at] = lanes[at - 1];
         lanes[at] = lane;
     }
-    int top = stack.size;
+    int top = size;
     for (int i = n - 1; i >= 0; --i) {
         const int lane = lanes[i];
         stack.index[top] = node.index[lane];
@@ -239,35 +238,41 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
         stack.key[top] = key[lane];
         ++top;
     }
-    stack.size = top - 1;
-    index = stack.index[stack.size];
-    meta = stack.meta[stack.size];
+    size = top - 1;
+    index = stack.index[size];
+    meta = stack.meta[size];
 }
 
-/// Starts fetching what a child refers to: the wide node, or the leaf's first entry.
+/// Starts fetching what the entered children refer to: the wide node, or the leaf's first
+/// entry (leaf.address(first)). The address is a select, not a branch: whether a child is a
+/// leaf is a coin toss, and a branch here cost primary rays 5 % (bunny).
 template <class T, int W, class Leaf>
 BVH_ALWAYS_INLINE void prefetch_children(const WideNode<T, W>* nodes, const WideNode<T, W>& node, unsigned hits,
                                          const Leaf& leaf) {
     for (unsigned m = hits; m != 0; m &= m - 1) {
         const int lane = countr_zero(m);
-        if (node.is_leaf(lane)) {
-            leaf.prefetch(node.index[lane]);
-        } else {
-            const char* p = reinterpret_cast<const char*>(nodes + node.index[lane]);
-            for (std::size_t line = 0; line < sizeof(WideNode<T, W>); line += 64) prefetch(p + line);
-        }
+        // Selected with a mask: g++ turns a ?: here into the branch this avoids.
+        const auto inner = reinterpret_cast<std::uintptr_t>(nodes + node.index[lane]);
+        const auto leaf_data = reinterpret_cast<std::uintptr_t>(leaf.address(node.index[lane]));
+        const std::uintptr_t is_leaf = std::uintptr_t(0) - std::uintptr_t(node.is_leaf(lane));
+        const char* p = reinterpret_cast<const char*>((leaf_data & is_leaf) | (inner & ~is_leaf));
+        for (std::size_t line = 0; line < sizeof(WideNode<T, W>); line += 64) prefetch(p + line);
     }
 }
 
 /// The front-to-back walk every query runs, from the root (node 0). `test` gives the children
 /// of a node that the walk enters (`unsigned intersect(const WideNode&, vec<T, W>& keys)`),
-/// `cutoff()` the largest key still worth popping and `octant()` the order to use; `leaf`
-/// is called with (first entry, count) of each leaf reached and returns true to stop (it may
-/// lower the cutoff) and prefetch(first entry) may start loading a leaf. Stack of
-/// WalkStack's fixed size, no recursion or allocation.
+/// `cutoff()` the largest key still worth popping, `octant()` the order to use, and
+/// `limit()` / `set_limit(t)` the ray's tmax (+inf and a no-op for tests of no ray). `leaf` is
+/// called with (first entry, count, limit) for each leaf reached: it may lower the limit, and
+/// returns true to stop; leaf.address(first entry) is prefetched. The test is taken by value
+/// and the leaf never sees it: as a local of this (inlined) function it stays in registers,
+/// where a reference would make every store to the stack reload it (13 % more instructions
+/// per closest hit). Stack of WalkStack's fixed size, no recursion or allocation.
 template <Order order_by, class T, int W, class Test, class Leaf, class Counters>
-BVH_ALWAYS_INLINE void walk(const WideNode<T, W>* nodes, const Test& test, Leaf& leaf, Counters& counters) {
+BVH_ALWAYS_INLINE void walk(const WideNode<T, W>* nodes, Test test, Leaf& leaf, Counters& counters) {
     WalkStack<T, W> stack;
+    int size = 0;  // a local, not a member: stores into the stack's arrays could alias it
     std::uint32_t index = 0, meta = 0;  // the root, an inner node
     for (;;) {
         while (WideNode<T, W>::count_of(meta) == 0) {
@@ -285,20 +290,23 @@ BVH_ALWAYS_INLINE void walk(const WideNode<T, W>* nodes, const Test& test, Leaf&
             // Children fetched before they are needed: the walk of an incoherent ray is a chain
             // of cache misses otherwise (bunny incoherent rays: 4 % less time).
             prefetch_children(nodes, node, hits, leaf);
-            push_children<order_by>(node, hits, keys, test.octant(), stack, index, meta);
+            push_children<order_by>(node, hits, keys, test.octant(), stack, size, index, meta);
         }
         {
             const std::uint32_t count = WideNode<T, W>::count_of(meta);
             counters.leaf(count);
-            if (leaf(index, count)) return;
+            const T before = test.limit();
+            T limit = before;
+            if (leaf(index, count, limit)) return;
+            if (limit != before) test.set_limit(limit);
         }
     pop:
         do {
-            if (stack.size == 0) return;
-            --stack.size;
-        } while (stack.key[stack.size] > test.cutoff());
-        index = stack.index[stack.size];
-        meta = stack.meta[stack.size];
+            if (size == 0) return;
+            --size;
+        } while (stack.key[size] > test.cutoff());
+        index = stack.index[size];
+        meta = stack.meta[size];
     }
 }
 
@@ -310,52 +318,61 @@ template <class T, int W>
 struct RayTest {
     NodeRay<T, W> node_ray;
     T cut;
-    explicit RayTest(const Ray<T>& ray) : node_ray(ray), cut(BoxRay<T>::padded_far(ray.tmax)) {}
+    explicit RayTest(const Ray<T>& ray) : node_ray(ray), cut(BoxRay<T>::padded_far(ray.tmax)), tmax(ray.tmax) {}
     BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
         return node_ray.intersect(node, keys);
     }
     T cutoff() const { return cut; }
     int octant() const { return node_ray.octant; }
-    void set_tmax(T tmax) {
-        node_ray.set_tmax(tmax);
-        cut = BoxRay<T>::padded_far(tmax);
+    T limit() const { return tmax; }
+    void set_limit(T t) {
+        tmax = t;
+        node_ray.set_tmax(t);
+        cut = BoxRay<T>::padded_far(t);
     }
+    T tmax;
 };
 
 /// The nearest hit among the packs the walk reaches; the watertight set-up is made at the
-/// first leaf (a ray that misses every leaf does not pay for it).
+/// first leaf (a ray that misses every leaf does not pay for it). The set-up lives in raw
+/// storage: an std::optional of it cost 70 instructions per ray to initialise (callgrind).
 template <class T, int W, bool Any>
-struct PackLeaf {
-    const TrianglePack<T>* packs;
-    const Ray<T>& ray;
-    RayTest<T, W>& test;
-    std::optional<PackRay<T>> pack_ray;
-    std::optional<Hit<T>> best;
+class PackLeaf {
+public:
+    PackLeaf(const TrianglePack<T>* packs, const Ray<T>& ray) : packs_(packs), ray_(ray) {}
 
-    BVH_ALWAYS_INLINE void prefetch(std::uint32_t first) const {
-        const char* p = reinterpret_cast<const char*>(packs + first);
-        for (std::size_t line = 0; line < sizeof(TrianglePack<T>); line += 64) detail::prefetch(p + line);
-    }
-    BVH_ALWAYS_INLINE bool operator()(std::uint32_t first, std::uint32_t count) {
-        if (BVH_UNLIKELY(!pack_ray)) pack_ray.emplace(ray);
-        const T tmax_before = best ? best->t : ray.tmax;
-        T tmax = tmax_before;
+    BVH_ALWAYS_INLINE const void* address(std::uint32_t first) const { return packs_ + first; }
+    BVH_ALWAYS_INLINE bool operator()(std::uint32_t first, std::uint32_t count, T& tmax) {
+        if (BVH_UNLIKELY(!prepared_)) {
+            new (storage_) PackRay<T>(ray_);
+            prepared_ = true;
+        }
+        const PackRay<T>& pack_ray = *std::launder(reinterpret_cast<const PackRay<T>*>(storage_));
         for (std::uint32_t p = first, last = first + packs_for(count); p < last; ++p) {
             typename PackRay<T>::Lanes lanes;
-            unsigned candidates = pack_ray->intersect(packs[p], lanes);
+            unsigned candidates = pack_ray.intersect(packs_[p], lanes);
             for (; candidates != 0; candidates &= candidates - 1) {
                 const int lane = countr_zero(candidates);
-                auto hit = pack_ray->hit(packs[p], lanes, lane, tmax);
-                if (!hit || (best && !(hit->t < best->t))) continue;
-                hit->primitive = packs[p].id[lane];
-                best = hit;
+                const auto hit = pack_ray.hit(packs_[p], lanes, lane, tmax);
+                if (!hit || (found_ && !(hit->t < best_.t))) continue;
+                best_ = *hit;
+                best_.primitive = packs_[p].id[lane];
+                found_ = true;
                 if constexpr (Any) return true;
                 tmax = hit->t;
             }
         }
-        if (tmax != tmax_before) test.set_tmax(tmax);
         return false;
     }
+    std::optional<Hit<T>> best() const { return found_ ? std::optional<Hit<T>>(best_) : std::nullopt; }
+    bool found() const { return found_; }
+
+private:
+    const TrianglePack<T>* packs_;
+    const Ray<T>& ray_;
+    bool prepared_ = false, found_ = false;
+    Hit<T> best_;
+    alignas(PackRay<T>) unsigned char storage_[sizeof(PackRay<T>)];
 };
 
 /// The entry points of this kernel set, as static members so that a caller holding the set's
@@ -372,40 +389,25 @@ struct Set {
     template <class T, int W, class Counters>
     static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
                                              const Ray<T>& ray, Counters& counters) {
-        RayTest<T, W> test(ray);
-        PackLeaf<T, W, false> leaf{packs, ray, test, std::nullopt, std::nullopt};
-        walk<Order::octant>(nodes, test, leaf, counters);
-        return leaf.best;
+        PackLeaf<T, W, false> leaf(packs, ray);
+        walk<Order::octant>(nodes, RayTest<T, W>(ray), leaf, counters);
+        return leaf.best();
     }
 
     /// Children in lane order: an occlusion ray stops at any hit, so sorting would buy little.
     template <class T, int W, class Counters>
     static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
                         Counters& counters) {
-        RayTest<T, W> test(ray);
-        PackLeaf<T, W, true> leaf{packs, ray, test, std::nullopt, std::nullopt};
-        walk<Order::lanes>(nodes, test, leaf, counters);
-        return leaf.best.has_value();
+        PackLeaf<T, W, true> leaf(packs, ray);
+        walk<Order::lanes>(nodes, RayTest<T, W>(ray), leaf, counters);
+        return leaf.found();
     }
 
     /// The walk for a ray with any leaf callback: `leaf(first, count, tmax)` may lower tmax
     /// (the current one, in and out) to cut off farther boxes, and returns true to stop.
-    template <Order order_by, class T, int W, class LeafFn, class Counters>
-    static void walk_ray(const WideNode<T, W>* nodes, const Ray<T>& ray, LeafFn& leaf_fn, Counters& counters) {
-        RayTest<T, W> test(ray);
-        struct Leaf {
-            LeafFn& fn;
-            RayTest<T, W>& test;
-            T tmax;
-            void prefetch(std::uint32_t first) const { fn.prefetch(first); }
-            bool operator()(std::uint32_t first, std::uint32_t count) {
-                const T before = tmax;
-                const bool stop = fn(first, count, tmax);
-                if (tmax != before) test.set_tmax(tmax);
-                return stop;
-            }
-        } leaf{leaf_fn, test, ray.tmax};
-        walk<order_by>(nodes, test, leaf, counters);
+    template <Order order_by, class T, int W, class Leaf, class Counters>
+    static void walk_ray(const WideNode<T, W>* nodes, const Ray<T>& ray, Leaf& leaf, Counters& counters) {
+        walk<order_by>(nodes, RayTest<T, W>(ray), leaf, counters);
     }
 
     /// The walk for a region: every child whose box overlaps it, in lane order.
@@ -419,6 +421,8 @@ struct Set {
             }
             T cutoff() const { return std::numeric_limits<T>::infinity(); }
             int octant() const { return 0; }
+            T limit() const { return std::numeric_limits<T>::infinity(); }
+            void set_limit(T) {}
         } test{NodeRegion<T, W>(region)};
         ::bvh::detail::NoCounters counters;
         walk<Order::lanes>(nodes, test, leaf, counters);
@@ -447,6 +451,8 @@ struct Set {
             }
             T cutoff() const { return visitor.cutoff(); }
             int octant() const { return 0; }
+            T limit() const { return std::numeric_limits<T>::infinity(); }
+            void set_limit(T) {}
         } test{visitor};
         ::bvh::detail::NoCounters counters;
         walk<Order::keys>(nodes, test, leaf, counters);
