@@ -165,9 +165,9 @@ void report_throughput(benchmark::State& state, std::size_t rays, const Work& wo
     state.counters["hit_fraction"] = work.hit_fraction;
 }
 
-template <class Primitive, class Policy, std::size_t Leaf>
+template <class Primitive, class Policy, std::size_t Leaf, int Width = bvh::default_width<typename Primitive::Scalar>>
 void register_config(const std::string& scene_name, const std::string& impl, const Plan& plan) {
-    using Tree = bvh::Bvh<Primitive, Policy, Leaf>;
+    using Tree = bvh::Bvh<Primitive, Policy, Leaf, Width>;
     using T = typename Primitive::Scalar;
     const std::string key = scene_name + "/" + impl;
     const auto tree_of = [key](Scene& s) -> const Tree& {
@@ -258,11 +258,12 @@ void register_scaling(const std::string& policy_name, const std::vector<std::siz
 
 /// Runtime choice of the template configuration; defined per scalar in configs_<scalar>.cpp.
 /// `policy` is one of midpoint, median, binned8, binned16, binned32, sweep; `leaf` one of
-/// 1, 2, 4, 8, 16; `moller` picks the Möller–Trumbore triangle (leaf 4 only).
+/// 1, 2, 4, 8, 16; `moller` picks the Möller–Trumbore triangle (leaf 4 only); `width` the
+/// traversal layout (0: the default; 2, 4 or 8 for binned16, leaf 4, watertight).
 void register_float(const std::string& scene, const std::string& policy, std::size_t leaf, bool moller,
-                    const Plan& plan);
+                    const Plan& plan, int width = 0);
 void register_double(const std::string& scene, const std::string& policy, std::size_t leaf, bool moller,
-                     const Plan& plan);
+                     const Plan& plan, int width = 0);
 void register_scaling_all(const std::vector<std::size_t>& sizes, unsigned threads);
 
 }  // namespace bench

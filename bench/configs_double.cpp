@@ -4,8 +4,8 @@
 namespace bench {
 
 void register_double(const std::string& scene, const std::string& policy, std::size_t leaf, bool moller,
-                     const Plan& plan) {
-    register_scalar<double>(scene, policy, leaf, moller, plan);
+                     const Plan& plan, int width) {
+    register_scalar<double>(scene, policy, leaf, moller, plan, width);
 }
 
 }  // namespace bench

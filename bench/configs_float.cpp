@@ -4,8 +4,8 @@
 namespace bench {
 
 void register_float(const std::string& scene, const std::string& policy, std::size_t leaf, bool moller,
-                    const Plan& plan) {
-    register_scalar<float>(scene, policy, leaf, moller, plan);
+                    const Plan& plan, int width) {
+    register_scalar<float>(scene, policy, leaf, moller, plan, width);
 }
 
 void register_scaling_all(const std::vector<std::size_t>& sizes, unsigned threads) {

@@ -26,6 +26,19 @@ void register_with_leaf(const std::string& scene, const std::string& impl, std::
     }
 }
 
+/// The traversal layouts beside the default one, compiled for the default policy and leaf only.
+template <class T>
+void register_width(const std::string& scene, const std::string& impl, int width, const Plan& plan) {
+    using P = bvh::Triangle<T>;
+    using Policy = bvh::BinnedSahSplit<16>;
+    switch (width) {
+        case 2: return register_config<P, Policy, 4, 2>(scene, impl, plan);
+        case 4: return register_config<P, Policy, 4, 4>(scene, impl, plan);
+        case 8: return register_config<P, Policy, 4, 8>(scene, impl, plan);
+        default: throw std::invalid_argument("bvh_bench: width " + std::to_string(width) + " is not compiled in");
+    }
+}
+
 template <class Policy, class T>
 void register_with_test(const std::string& scene, const std::string& impl, std::size_t leaf, bool moller,
                         const Plan& plan) {
@@ -37,9 +50,14 @@ void register_with_test(const std::string& scene, const std::string& impl, std::
 
 template <class T>
 void register_scalar(const std::string& scene, const std::string& policy, std::size_t leaf, bool moller,
-                     const Plan& plan) {
-    const std::string impl = policy + "-L" + std::to_string(leaf) + (std::is_same_v<T, float> ? "-float" : "-double") +
-                             (moller ? "-mt" : "-wt");
+                     const Plan& plan, int width = 0) {
+    std::string impl = policy + "-L" + std::to_string(leaf) + (std::is_same_v<T, float> ? "-float" : "-double") +
+                       (moller ? "-mt" : "-wt");
+    if (width != 0 && width != bvh::default_width<T>) {
+        if (policy != "binned16" || leaf != 4 || moller)
+            throw std::invalid_argument("bvh_bench: other widths are compiled for binned16, leaf 4, watertight only");
+        return register_width<T>(scene, impl + "-W" + std::to_string(width), width, plan);
+    }
     if (policy == "midpoint") return register_with_test<bvh::MidpointSplit, T>(scene, impl, leaf, moller, plan);
     if (policy == "median") return register_with_test<bvh::MedianSplit, T>(scene, impl, leaf, moller, plan);
     if (policy == "binned8") return register_with_test<bvh::BinnedSahSplit<8>, T>(scene, impl, leaf, moller, plan);

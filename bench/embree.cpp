@@ -69,7 +69,7 @@ void register_embree(const std::string& scene_name, const std::string& quality_n
                 state.ResumeTiming();
                 embree->commit();
                 state.PauseTiming();
-                bytes = device.bytes() - before;  // BVH + vertex and index buffers
+                bytes = device.bytes() - before;  // BVH and leaves; the vertex and index buffers are shared
                 state.ResumeTiming();
             }
             state.counters["triangles"] = double(s.triangles.size());

@@ -9,6 +9,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 #include <sys/types.h>
 
 #include <embree3/rtcore.h>
@@ -45,25 +46,30 @@ private:
     std::atomic<std::int64_t> bytes_{0};
 };
 
-/// One triangle geometry (unshared vertices, like our primitives) in its own scene.
+/// One triangle geometry (unshared vertices, like our primitives) in its own scene. The vertex
+/// and index buffers belong to the application and are shared with Embree
+/// (rtcSetSharedGeometryBuffer), as a renderer that already holds its meshes would do: the
+/// device's memory monitor then counts what Embree itself allocates (its BVH and leaf data),
+/// which is the figure to hold our tree's memory against.
 class EmbreeScene {
 public:
     /// Sets the geometry up; the acceleration structure is built by commit().
     EmbreeScene(const EmbreeDevice& device, const Triangles& triangles, RTCBuildQuality quality)
-        : scene_(rtcNewScene(device.get())) {
+        : scene_(rtcNewScene(device.get())), vertices_(9 * triangles.size() + 1), indices_(3 * triangles.size()) {
         rtcSetSceneBuildQuality(scene_, quality);
         RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
-        auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
-            geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 3 * triangles.size()));
-        auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-            geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned), triangles.size()));
         for (std::size_t i = 0; i < triangles.size(); ++i) {
             const bvh::Vec3<float>* p[3] = {&triangles[i].p0, &triangles[i].p1, &triangles[i].p2};
             for (int k = 0; k < 3; ++k) {
-                for (int axis = 0; axis < 3; ++axis) vertices[9 * i + 3 * k + axis] = (*p[k])[axis];
-                indices[3 * i + k] = unsigned(3 * i + k);
+                for (int axis = 0; axis < 3; ++axis) vertices_[9 * i + 3 * k + axis] = (*p[k])[axis];
+                indices_[3 * i + k] = unsigned(3 * i + k);
             }
         }
+        // One float of padding: Embree may read 16 bytes at the last vertex.
+        rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_.data(), 0,
+                                   3 * sizeof(float), 3 * triangles.size());
+        rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, indices_.data(), 0,
+                                   3 * sizeof(unsigned), triangles.size());
         rtcSetGeometryBuildQuality(geometry, quality);
         rtcCommitGeometry(geometry);
         rtcAttachGeometry(scene_, geometry);
@@ -116,6 +122,8 @@ private:
     }
 
     RTCScene scene_;
+    std::vector<float> vertices_;
+    std::vector<unsigned> indices_;
 };
 
 }  // namespace bench

@@ -22,6 +22,8 @@
 
 #include <benchmark/benchmark.h>
 
+#include <bvh/tree.hpp>
+
 #include <bvh/io/off.hpp>
 #include <bvh/mesh.hpp>
 #include <bvh_support/scenes.hpp>
@@ -66,11 +68,19 @@ const std::vector<Query> main_queries = {
 const std::vector<std::string> policies = {"midpoint", "median", "binned8", "binned16", "binned32", "sweep"};
 
 void register_ours(const std::string& scene, const std::string& policy, std::size_t leaf, bool is_double, bool moller,
-                   const Plan& plan) {
+                   const Plan& plan, int width = 0) {
     if (is_double)
-        register_double(scene, policy, leaf, moller, plan);
+        register_double(scene, policy, leaf, moller, plan, width);
     else
-        register_float(scene, policy, leaf, moller, plan);
+        register_float(scene, policy, leaf, moller, plan, width);
+}
+
+/// The default tree's other traversal layouts: binary, 4 and 8 wide, in both scalars.
+void register_widths(const std::string& scene, const std::vector<Query>& queries) {
+    for (const bool is_double : {false, true})
+        for (const int width : {2, 4, 8})
+            if (width != (is_double ? bvh::default_width<double> : bvh::default_width<float>))
+                register_ours(scene, "binned16", 4, is_double, false, Plan{true, false, queries, {}, false}, width);
 }
 
 /// The quick subset (`make bench`, a few minutes on 2 cores): every policy at leaf 4 in
@@ -93,6 +103,7 @@ void register_quick(const std::string& scene, bool big) {
             for (const std::size_t leaf : {1, 2, 8, 16})
                 register_ours(scene, policy, leaf, false, false, Plan{true, false, main_queries, {}, true});
     register_ours(scene, "binned16", 4, true, false, Plan{true, false, queries, {}, true});
+    register_widths(scene, main_queries);
     // Möller–Trumbore: no build benchmark, its boxes and hence its tree are the watertight one's.
     const Plan moller{false, false, queries, {}, true};
     register_ours(scene, "binned16", 4, false, true, moller);
@@ -107,6 +118,7 @@ void register_full(const std::string& scene) {
     for (const auto& policy : policies)
         for (const bool is_double : {false, true})
             register_ours(scene, policy, 4, is_double, true, Plan{false, false, all_queries, {}, true});
+    register_widths(scene, all_queries);
 }
 
 void register_embree_all(const std::string& scene, bool full, bool big) {

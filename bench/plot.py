@@ -47,11 +47,18 @@ def ms(b, threads):
     return b[key] * TO_MS[b.get("time_unit", "ns")]
 
 
+DEFAULT_WIDTH = {"float": 8, "double": 8}
+
+
 def parse_impl(impl):
+    """<policy>-L<leaf>-<scalar>-<test>[-W<width>]; without -W the scalar's default width."""
     if impl.startswith("embree-"):
-        return {"policy": impl, "leaf": "", "scalar": "float", "test": "embree"}
-    policy, leaf, scalar, test = impl.split("-")
-    return {"policy": policy, "leaf": int(leaf[1:]), "scalar": scalar, "test": test}
+        return {"policy": impl, "leaf": "", "scalar": "float", "test": "embree", "width": "", "layout_variant": False}
+    parts = impl.split("-")
+    policy, leaf, scalar, test = parts[:4]
+    width = int(parts[4][1:]) if len(parts) > 4 else DEFAULT_WIDTH[scalar]
+    return {"policy": policy, "leaf": int(leaf[1:]), "scalar": scalar, "test": test, "width": width,
+            "layout_variant": len(parts) > 4}
 
 
 def collect(runs):
@@ -94,6 +101,8 @@ def collect(runs):
             if "nodes/ray" in b:
                 r[f"{query}_nodes_per_ray"] = b["nodes/ray"]
                 r[f"{query}_prims_per_ray"] = b["prims/ray"]
+                if "leaves/ray" in b:
+                    r[f"{query}_leaves_per_ray"] = b["leaves/ray"]
         elif kind == "error":
             for counter in ERRORS:
                 r[counter] = b.get(counter, "")
@@ -110,6 +119,8 @@ def collect(runs):
     # SAH excess over the sweep SAH tree of the same scene, leaf size and scalar; the
     # triangle count of rows without a build (Möller–Trumbore shares the watertight tree).
     for (scene, impl), r in rows.items():
+        if r.get("bytes") and r.get("triangles"):
+            r["bytes_per_triangle"] = float(r["bytes"]) / float(r["triangles"])
         if r["test"] == "embree":
             continue
         sweep = rows.get((scene, f"sweep-L{r['leaf']}-{r['scalar']}-wt"))
@@ -139,12 +150,12 @@ def collect(runs):
 
 
 def columns():
-    cols = ["scene", "triangles", "impl", "policy", "leaf", "scalar", "test", "build_ms_1t", "build_ms_all",
+    cols = ["scene", "triangles", "impl", "policy", "leaf", "scalar", "test", "width", "build_ms_1t", "build_ms_all",
             "rebuild_ms_1t", "rebuild_ms_all", "build_ms_1t_vs_embree_medium", "build_ms_all_vs_embree_medium",
-            "sah", "sah_excess_pct", "nodes", "depth", "bytes"]
+            "sah", "sah_excess_pct", "nodes", "depth", "bytes", "bytes_per_triangle"]
     for q in QUERIES:
         cols += [f"{q}_mrays_1t", f"{q}_mrays_all", f"{q}_vs_embree_medium_1t", f"{q}_vs_embree_medium_all",
-                 f"{q}_vs_embree_high_1t", f"{q}_nodes_per_ray", f"{q}_prims_per_ray"]
+                 f"{q}_vs_embree_high_1t", f"{q}_nodes_per_ray", f"{q}_leaves_per_ray", f"{q}_prims_per_ray"]
     cols += ["error_rays"] + ERRORS
     return cols
 
@@ -204,7 +215,8 @@ def plot_pareto(path, rows, scenes):
     fig, axes = plt.subplots(len(scenes), 2, figsize=(12, 3.6 * len(scenes)), squeeze=False)
     for row_axes, scene in zip(axes, scenes):
         ours = [r for (s, _), r in rows.items()
-                if s == scene and r["test"] == "wt" and r["scalar"] == "float" and "build_ms_1t" in r]
+                if s == scene and r["test"] == "wt" and r["scalar"] == "float" and "build_ms_1t" in r
+                and not r["layout_variant"]]
         for ax, ykey, ylabel in [(row_axes[0], "sah_excess_pct", "SAH excess over sweep SAH (%)"),
                                  (row_axes[1], "incoherent-closest_mrays_1t", "incoherent closest, ns/ray")]:
             pts = []
@@ -247,7 +259,7 @@ def plot_errors(path, rows, scenes):
         for (s, impl), r in rows.items():
             if s != scene or "max_rel_dt" not in r or "incoherent-closest_mrays_1t" not in r:
                 continue
-            if r["test"] != "embree" and r["leaf"] != 4:
+            if r["test"] != "embree" and (r["leaf"] != 4 or r["layout_variant"]):
                 continue
             x = 1e3 / r["incoherent-closest_mrays_1t"]
             y = max(float(r["max_rel_dt"] or 0), floor)
@@ -310,9 +322,10 @@ def plot_scaling(path, scaling):
     return exponents, n_log_n_exponent
 
 
-# The performance issue's targets, each checked per scene from the same run.
+# The wide-traversal issue's targets, each checked per scene from the same run.
 REAL_MESHES = ["bunny", "armadillo", "elephant", "fandisk"]
 MILLION_SCENES = ["instanced16", "soup1M"]
+DEFAULT = "binned16-L4-float-wt"
 
 
 def targets(rows, exponents, n_log_n_exponent, all_threads):
@@ -326,37 +339,34 @@ def targets(rows, exponents, n_log_n_exponent, all_threads):
         out.append([target, scene, f"{value:.3f}", (">= " if at_least else "<= ") + f"{goal:g}", "yes" if met else "no"])
 
     for scene in scenes_of(rows):
-        r = rows.get((scene, "binned16-L4-float-wt"))
+        r = rows.get((scene, DEFAULT))
         if not r:
             continue
-        primary_goal = 0.85 if scene in REAL_MESHES else 0.70 if scene in MILLION_SCENES else None
+        primary_goal = 1.3 if scene in REAL_MESHES else 1.0 if scene in MILLION_SCENES else None
         if primary_goal:
             check("primary closest, 1 thread, x Embree", scene, r.get("primary-closest_vs_embree_medium_1t"),
                   primary_goal, True)
-        check("incoherent closest, 1 thread, x Embree", scene, r.get("incoherent-closest_vs_embree_medium_1t"), 0.5,
+        check("incoherent closest, 1 thread, x Embree", scene, r.get("incoherent-closest_vs_embree_medium_1t"), 1.0,
               True)
-        check("shadow any-hit, 1 thread, x Embree", scene, r.get("shadow-any_vs_embree_medium_1t"), 0.5, True)
+        check("shadow any-hit, 1 thread, x Embree", scene, r.get("shadow-any_vs_embree_medium_1t"), 1.2, True)
+        e = rows.get((scene, "embree-medium"), {})
+        if r.get("bytes") and e.get("bytes"):
+            check("memory, x Embree (its buffers shared)", scene, r["bytes"] / e["bytes"], 1.0, False)
+        check("build time, 1 thread, x Embree", scene, r.get("build_ms_1t_vs_embree_medium"), 1.0, False)
+        if all_threads >= 2:
+            check(f"build time, {all_threads} threads, x Embree", scene, r.get("build_ms_all_vs_embree_medium"), 1.0,
+                  False)
+        d = rows.get((scene, "binned16-L4-double-wt"), {})
+        for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+            if d.get(f"{q}_mrays_1t") and r.get(f"{q}_mrays_1t"):
+                check(f"{q}, double / float", scene, d[f"{q}_mrays_1t"] / r[f"{q}_mrays_1t"], 0.7, True)
         if all_threads >= 2:
             for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
                 one, many = r.get(f"{q}_mrays_1t"), r.get(f"{q}_mrays_all")
                 if one and many:
-                    check(f"{q}, {all_threads} threads / 1 thread", scene, many / one, 1.8, True)
-            one, many = r.get("build_ms_1t"), r.get("build_ms_all")
-            if one and many:
-                check(f"binned build, {all_threads} threads speed-up", scene, one / many, 1.8, True)
-        check("binned build time, 1 thread, x Embree", scene, r.get("build_ms_1t_vs_embree_medium"), 1.0, False)
-        if all_threads >= 2:
-            check(f"binned build time, {all_threads} threads, x Embree", scene, r.get("build_ms_all_vs_embree_medium"),
-                  1.0, False)
+                    check(f"{q}, {all_threads} threads / 1 thread", scene, many / one, 1.9, True)
         excess = r.get("sah_excess_pct")
         check("binned SAH cost / sweep SAH cost", scene, None if excess is None else 1 + excess / 100, 1.02, False)
-        for policy, goal in [("sweep", 1.5), ("midpoint", 0.5)]:
-            other = rows.get((scene, f"{policy}-L4-float-wt"), {})
-            check(f"{policy} build time, 1 thread, x Embree", scene, other.get("build_ms_1t_vs_embree_medium"), goal,
-                  False)
-        e = rows.get((scene, "embree-medium"), {})
-        if r.get("bytes") and e.get("bytes"):
-            check("memory, x Embree", scene, r["bytes"] / e["bytes"], 1.0, False)
     k = exponents.get(("binned16", 1))
     if k is not None and not math.isnan(k):
         out.append(["build time exponent (binned, 1 thread, N >= 16k)", "soup", f"{k:.2f}",
@@ -399,10 +409,37 @@ def summary(path, rows, scaling, exponents, n_log_n_exponent, context, machine, 
             line += [num(r.get(f"{q}_mrays_1t")), num(r.get(f"{q}_vs_embree_medium_1t"), 2)]
         body.append(line)
     lines += [md_table(head, body), ""]
-    lines += ["## Targets of the performance issue (default tree: binned SAH 16/32 bins, leaf 4, float)", "",
+    lines += ["## Targets of the wide-traversal issue (default tree: binned SAH 16/32 bins, leaf 4, float)", "",
               "Trace ratios: our Mrays/s over Embree MEDIUM's; build ratios: our time over Embree's; "
               "the build-time exponent is shown beside that of N log N over the same sizes.", ""]
     lines += [md_table(["target", "scene", "measured", "goal", "met"], targets(rows, exponents, n_log_n_exponent, all_threads)), ""]
+    lines += ["## Traversal layouts: binary, 4-wide and 8-wide (binned SAH 16/32, leaf 4, watertight, 1 thread)", "",
+              "The same binary tree, collapsed into nodes of 2, 4 or 8 children. 'nodes/ray' counts the walk's "
+              "sequential node visits; bytes per triangle: everything the queries read (Embree: its BVH and "
+              "leaves, the vertex and index buffers being the application's).", ""]
+    head = ["scene", "scalar", "width", "B/tri"]
+    for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+        head += [f"{q} Mrays/s", "vs Embree", "nodes/ray"]
+    body = []
+    for scene in scenes:
+        for scalar in ["float", "double"]:
+            for width in [2, 4, 8]:
+                impl = f"binned16-L4-{scalar}-wt" + ("" if width == DEFAULT_WIDTH[scalar] else f"-W{width}")
+                r = rows.get((scene, impl))
+                if not r:
+                    continue
+                line = [scene, scalar, width, num(r.get("bytes_per_triangle"))]
+                for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+                    line += [num(r.get(f"{q}_mrays_1t")), num(r.get(f"{q}_vs_embree_medium_1t"), 2),
+                             num(r.get(f"{q}_nodes_per_ray"))]
+                body.append(line)
+        e = rows.get((scene, "embree-medium"))
+        if e:
+            line = [scene, "float", "Embree", num(e.get("bytes_per_triangle"))]
+            for q in ["primary-closest", "incoherent-closest", "shadow-any"]:
+                line += [num(e.get(f"{q}_mrays_1t")), "1", "–"]
+            body.append(line)
+    lines += [md_table(head, body), ""]
     lines += [f"## All cores ({all_threads} threads), default tree vs Embree medium", ""]
     head = (["scene", "build ms", "Embree ms", "rebuild ms"] + [f"{q} Mrays/s" for q in QUERIES] +
             ["vs Embree (primary/incoherent/shadow)"])
@@ -441,7 +478,7 @@ def summary(path, rows, scaling, exponents, n_log_n_exponent, context, machine, 
             "max rel Δt", "mean rel Δt", "incoherent ns/ray"]
     body = []
     for (scene, impl), r in rows.items():
-        if "max_rel_dt" not in r or (r["test"] != "embree" and r["leaf"] != 4) or r["policy"] not in (
+        if "max_rel_dt" not in r or (r["test"] != "embree" and (r["leaf"] != 4 or r["layout_variant"])) or r["policy"] not in (
                 "binned16", "embree-medium", "embree-high"):
             continue
         speed = r.get("incoherent-closest_mrays_1t")

@@ -126,6 +126,7 @@ TEMPLATE_TEST_CASE("wide test: rays that exactly touch a box enter it, with the 
     bvh_support::Random random(20261212);
     Agreement<T, 8> eight;
     Agreement<T, 4> four;
+    Agreement<T, 2> two;
     const std::size_t cases = effort(20000);
     for (std::size_t i = 0; i < cases; ++i) {
         const auto c = bvh_support::touching_case<T>(random, int(random.below(121)) - 60);
@@ -148,10 +149,14 @@ TEMPLATE_TEST_CASE("wide test: rays that exactly touch a box enter it, with the 
             eight.check(ray, ray.tmax, boxes, truth);
             four.check(ray, ray.tmax, std::vector<bvh::Aabb<T>>(boxes.begin(), boxes.begin() + std::min<std::size_t>(4, used)),
                        std::vector<Truth>(truth.begin(), truth.begin() + std::min<std::size_t>(4, used)));
+            if (lane < 2 && used >= 2)
+                two.check(ray, ray.tmax, std::vector<bvh::Aabb<T>>(boxes.begin(), boxes.begin() + 2),
+                          std::vector<Truth>(truth.begin(), truth.begin() + 2));
         }
     }
     report(eight);
     report(four);
+    report(two);
 }
 
 TEMPLATE_TEST_CASE("wide test: exact answers for signed zeros, origins on planes, edges and corners",
@@ -301,10 +306,12 @@ TEMPLATE_TEST_CASE("kernel sets: whole trees give the same answers bit for bit i
         }
         return out;
     };
-    for (const bool eight : {true, false}) {
-        INFO((eight ? 8 : 4) << "-wide");
+    for (const int width : {8, 4, 2}) {
+        INFO(width << "-wide");
         const auto run = [&](bvh::Isa isa) {
-            return eight ? answers(isa, std::integral_constant<int, 8>{}) : answers(isa, std::integral_constant<int, 4>{});
+            return width == 8   ? answers(isa, std::integral_constant<int, 8>{})
+                   : width == 4 ? answers(isa, std::integral_constant<int, 4>{})
+                                : answers(isa, std::integral_constant<int, 2>{});
         };
         const auto reference = run(bvh::Isa::scalar);
         std::size_t hits = 0;
@@ -341,4 +348,5 @@ TEMPLATE_TEST_CASE("layout: the binary view is the builder's tree, node for node
     };
     compare(bvh::Bvh<bvh::Triangle<T>, bvh::BinnedSahSplit<>, 4, 8>(triangles));
     compare(bvh::Bvh<bvh::Triangle<T>, bvh::BinnedSahSplit<>, 4, 4>(triangles));
+    compare(bvh::Bvh<bvh::Triangle<T>, bvh::BinnedSahSplit<>, 4, 2>(triangles));
 }

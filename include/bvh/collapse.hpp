@@ -111,29 +111,39 @@ private:
 
 /// Writes the octant orders into `node.meta` (its counts must be set already): for octant o
 /// the used lanes sorted by the centre of their box projected on the octant's diagonal
-/// (+1 or -1 per axis, the sign of the ray direction), unused lanes last.
+/// (+1 or -1 per axis, the sign of the ray direction), unused lanes last. The opposite octant
+/// (7 - o) takes the reverse order, so four sorts serve all eight.
 template <class T, int W>
 void set_octant_orders(WideNode<T, W>& node) {
     constexpr int bits = WideNode<T, W>::order_bits;
-    for (int lane = 0; lane < W; ++lane) node.meta[lane] &= 0xff000000u;
-    for (int octant = 0; octant < 8; ++octant) {
-        std::array<int, W> order;
-        std::array<double, W> key;
+    int used = 0;
+    double cx[W], cy[W], cz[W];
+    for (int lane = 0; lane < W; ++lane) {
+        node.meta[lane] &= 0xff000000u;
+        used += node.used(lane);
+        // Centres in double: no overflow for any finite float or double box.
+        cx[lane] = double(node.lo_x[lane]) / 2 + double(node.hi_x[lane]) / 2;
+        cy[lane] = double(node.lo_y[lane]) / 2 + double(node.hi_y[lane]) / 2;
+        cz[lane] = double(node.lo_z[lane]) / 2 + double(node.hi_z[lane]) / 2;
+    }
+    // Used lanes come first (the collapse fills them in order); unused ones stay last.
+    for (int octant = 0; octant < 4; ++octant) {
+        double key[W];
+        int order[W];
         for (int lane = 0; lane < W; ++lane) {
             order[lane] = lane;
-            if (!node.used(lane)) {
-                key[lane] = std::numeric_limits<double>::infinity();
-                continue;
-            }
-            // Centres in double: no overflow for any finite float or double box.
-            const double cx = double(node.lo_x[lane]) / 2 + double(node.hi_x[lane]) / 2;
-            const double cy = double(node.lo_y[lane]) / 2 + double(node.hi_y[lane]) / 2;
-            const double cz = double(node.lo_z[lane]) / 2 + double(node.hi_z[lane]) / 2;
-            key[lane] = (octant & 1 ? -cx : cx) + (octant & 2 ? -cy : cy) + (octant & 4 ? -cz : cz);
+            if (lane >= used) continue;
+            key[lane] = (octant & 1 ? -cx[lane] : cx[lane]) + (octant & 2 ? -cy[lane] : cy[lane]) +
+                        (octant & 4 ? -cz[lane] : cz[lane]);
+            int at = lane;  // insertion sort: stable, and at most 8 keys
+            for (; at > 0 && key[order[at - 1]] > key[lane]; --at) order[at] = order[at - 1];
+            order[at] = lane;
         }
-        std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
-        for (int position = 0; position < W; ++position)
+        for (int position = 0; position < W; ++position) {
+            const int backward = position < used ? order[used - 1 - position] : order[position];
             node.meta[position] |= std::uint32_t(order[position]) << (bits * octant);
+            node.meta[position] |= std::uint32_t(backward) << (bits * (7 - octant));
+        }
     }
 }
 
@@ -174,23 +184,15 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
         return;
     }
     const SahGrouping<T, W> grouping(binary, node_cost, leaf_cost, leaf_block);
-    // Counted first, so that the nodes get an exact allocation (a vector grown by doubling
-    // held up to twice the memory).
-    std::size_t count = 0;
-    for (std::vector<std::uint32_t> todo{0}; !todo.empty();) {
-        const Treelet<W> t = grouping.treelet(todo.back());
-        todo.pop_back();
-        ++count;
-        for (int lane = 0; lane < t.size; ++lane)
-            if (!binary[t.child[lane]].is_leaf()) todo.push_back(t.child[lane]);
-    }
-    reserve_huge(out.nodes, count, true);
-    out.shapes.reserve(count);
+    // Built in a growing vector, then copied to an exact allocation: one copy of ~4 bytes per
+    // triangle costs less than working out the count first (a second pass over the treelets).
+    std::vector<WideNode<T, W>> nodes;
+    nodes.reserve(binary.size() / (W > 2 ? 2 * W - 4 : 1) + 1);
     struct Pending {
         std::uint32_t wide, binary;
     };
     std::vector<Pending> stack{{0, 0}};
-    out.nodes.emplace_back();
+    nodes.emplace_back();
     out.shapes.emplace_back();
     while (!stack.empty()) {
         const Pending p = stack.back();
@@ -207,17 +209,19 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
                 node.index[lane] = leaf_index(t.child[lane]);
                 node.meta[lane] = child.count << 24;
             } else {
-                node.index[lane] = std::uint32_t(out.nodes.size());
-                inner[inner_count++] = {std::uint32_t(out.nodes.size()), t.child[lane]};
-                out.nodes.emplace_back();
+                node.index[lane] = std::uint32_t(nodes.size());
+                inner[inner_count++] = {std::uint32_t(nodes.size()), t.child[lane]};
+                nodes.emplace_back();
                 out.shapes.emplace_back();
             }
         }
         set_octant_orders(node);
-        out.nodes[p.wide] = node;
+        nodes[p.wide] = node;
         out.shapes[p.wide] = t.shape;
         for (int i = inner_count; i-- > 0;) stack.push_back(inner[i]);
     }
+    reserve_huge(out.nodes, nodes.size(), true);
+    out.nodes.assign(nodes.begin(), nodes.end());
 }
 
 /// The binary tree that `tree` was collapsed from, node for node in the builder's order (root

@@ -30,10 +30,15 @@ inline constexpr bool is_packed_triangle_v =
 
 namespace detail {
 
-/// The leaves of `binary` in leaf order (depth first, left first): (first, count) pairs.
+/// A leaf of the binary tree: its node, first primitive and count.
+struct LeafRef {
+    std::uint32_t node, first, count;
+};
+
+/// The leaves of `binary` in leaf order (depth first, left first).
 template <class T>
-std::vector<std::pair<std::uint32_t, std::uint32_t>> leaves_in_order(const std::vector<BvhNode<T>>& binary) {
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> leaves;
+std::vector<LeafRef> leaves_in_order(const std::vector<BvhNode<T>>& binary) {
+    std::vector<LeafRef> leaves;
     leaves.reserve((binary.size() + 1) / 2);
     std::uint32_t stack[64 + 1];  // one pending right child per level
     int top = 0;
@@ -45,7 +50,7 @@ std::vector<std::pair<std::uint32_t, std::uint32_t>> leaves_in_order(const std::
             n = node.index;
             continue;
         }
-        leaves.emplace_back(node.index, node.count);
+        leaves.push_back({n, node.index, node.count});
         if (top == 0) break;
         n = stack[--top];
     }
@@ -123,19 +128,16 @@ public:
         if (binary.empty()) return;
         const auto leaves = detail::leaves_in_order(binary);
         std::vector<std::uint32_t> start(leaves.size() + 1, 0);
-        for (std::size_t k = 0; k < leaves.size(); ++k) start[k + 1] = start[k] + packs_for(leaves[k].second);
-        for (std::size_t n = 0; n < binary.size(); ++n) {
-            if (!binary[n].is_leaf()) continue;
-            // Leaf firsts are distinct and in leaf order: find the leaf's rank by its first.
-            const auto it = std::lower_bound(leaves.begin(), leaves.end(), std::make_pair(binary[n].index, std::uint32_t(0)));
-            first_pack[n] = start[std::size_t(it - leaves.begin())];
+        for (std::size_t k = 0; k < leaves.size(); ++k) {
+            start[k + 1] = start[k] + packs_for(leaves[k].count);
+            first_pack[leaves[k].node] = start[k];
         }
         detail::reserve_huge(packs_, start.back(), true);
         packs_.resize(start.back());
         first_.resize(start.back());
         detail::for_each_chunk(leaves.size(), threads, std::size_t(1) << 14, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k) {
-                const auto [first, count] = leaves[k];
+                const std::uint32_t first = leaves[k].first, count = leaves[k].count;
                 for (std::uint32_t p = 0; p < packs_for(count); ++p) {
                     Pack& pack = packs_[start[k] + p];
                     first_[start[k] + p] = first + 4 * p;

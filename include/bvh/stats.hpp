@@ -27,7 +27,7 @@ struct Stats {
     /// or primitives and their input indices) and the binary view once nodes() has made it.
     std::size_t memory_bytes = 0;
     std::size_t traversal_node_count = 0;  ///< nodes of the traversal layout
-    std::size_t traversal_width = 0;       ///< children per traversal node (4 or 8)
+    std::size_t traversal_width = 0;       ///< children per traversal node (2, 4 or 8)
 };
 
 inline std::ostream& operator<<(std::ostream& out, const Stats& s) {

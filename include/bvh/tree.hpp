@@ -37,10 +37,11 @@
 
 namespace bvh {
 
-/// Children per node of the traversal layout, by scalar type (see the README's design notes
-/// for the measurements behind it).
+/// Children per node of the traversal layout, by scalar type. 8 for both: on the bench's bunny
+/// (1 thread, AVX2), 8-wide nodes traced 6-20 % faster than 4-wide ones in float and 20-40 %
+/// faster in double, and the binary layout (2) was slowest (docs/performance.md).
 template <class T>
-inline constexpr int default_width = std::is_same_v<T, float> ? 8 : 4;
+inline constexpr int default_width = 8;
 
 namespace detail {
 
@@ -104,7 +105,7 @@ private:
 
 /// A BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see split/split.hpp),
 /// with at most `MaxLeafTriangles` primitives per leaf, traversed through nodes of `Width`
-/// (4 or 8) children. Only the constructor and rebuild() change it; const member functions
+/// (2, 4 or 8) children. Only the constructor and rebuild() change it; const member functions
 /// may be called from many threads at once.
 template <class Primitive, class SplitPolicy = BinnedSahSplit<>, std::size_t MaxLeafTriangles = 4,
           int Width = default_width<typename Primitive::Scalar>>
@@ -113,7 +114,7 @@ class Bvh {
     static_assert(MaxLeafTriangles >= 1, "MaxLeafTriangles must be at least 1");
     static_assert(MaxLeafTriangles <= WideNode<float, 8>::max_leaf_count,
                   "MaxLeafTriangles is at most 255 (a leaf's count is one byte of its node)");
-    static_assert(Width == 4 || Width == 8, "the traversal layout has 4 or 8 children per node");
+    static_assert(Width == 2 || Width == 4 || Width == 8, "the traversal layout has 2, 4 or 8 children per node");
 
 public:
     using Scalar = typename Primitive::Scalar;
@@ -372,6 +373,10 @@ private:
 
     /// Loops over fewer items than this (validation) stay on one thread.
     static constexpr std::size_t parallel_items = 1 << 16;
+    /// The collapse's SAH weighs a traversal node's test against a leaf block's as equal: both are
+    /// one SIMD pass over one to four cache lines (the grouping barely depends on the ratio:
+    /// the same node count on the bunny for ratios 0.5 to 2).
+    static constexpr double node_test_cost = 1.0, leaf_test_cost = 1.0;
     /// Primitives a leaf tests at once, for the SAH: a triangle pack holds 4.
     static constexpr std::size_t leaf_block = packed ? std::size_t(TrianglePack<Scalar>::lanes) : 1;
 
@@ -385,10 +390,10 @@ private:
             std::vector<std::uint32_t> first_pack;
             storage_.build(primitives, refs, binary, threads, first_pack);
             std::vector<Primitive>().swap(primitives);  // the packs are the only copy
-            detail::collapse(binary, wide_, options_.traversal_cost, options_.intersection_cost, leaf_block,
+            detail::collapse(binary, wide_, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return first_pack[n]; });
         } else {
-            detail::collapse(binary, wide_, options_.traversal_cost, options_.intersection_cost, leaf_block,
+            detail::collapse(binary, wide_, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return binary[n].index; });
             storage_.build(primitives, refs, threads);
         }

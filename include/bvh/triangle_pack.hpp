@@ -28,9 +28,9 @@ struct alignas(32) TrianglePack {
                 {v[2][0][lane], v[2][1][lane], v[2][2][lane]}};
     }
     void set(int lane, const Triangle<T>& t, std::uint32_t input_index) {
-        const Vec3<T>* p[3] = {&t.p0, &t.p1, &t.p2};
-        for (int vertex = 0; vertex < 3; ++vertex)
-            for (int axis = 0; axis < 3; ++axis) v[vertex][axis][lane] = (*p[vertex])[axis];
+        v[0][0][lane] = t.p0.x, v[0][1][lane] = t.p0.y, v[0][2][lane] = t.p0.z;
+        v[1][0][lane] = t.p1.x, v[1][1][lane] = t.p1.y, v[1][2][lane] = t.p1.z;
+        v[2][0][lane] = t.p2.x, v[2][1][lane] = t.p2.y, v[2][2][lane] = t.p2.z;
         id[lane] = input_index;
     }
     /// Byte offset of the lanes of `axis` of `vertex`.

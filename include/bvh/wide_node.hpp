@@ -12,16 +12,16 @@
 
 namespace bvh {
 
-/// Up to W (4 or 8) children of one node of the traversal layout. Per axis, lo_* and hi_*
+/// Up to W (2, 4 or 8) children of one node of the traversal layout. Per axis, lo_* and hi_*
 /// hold the children's box planes lane by lane; an unused lane holds the empty box (+inf,
 /// -inf), which no ray enters. 256 bytes for float and W = 8, four cache lines, like
 /// Embree's BVH8 nodes.
 template <class T, int W>
 struct alignas(64) WideNode {
-    static_assert(W == 4 || W == 8, "wide nodes have 4 or 8 children");
+    static_assert(W == 2 || W == 4 || W == 8, "wide nodes have 2, 4 or 8 children");
     static constexpr int width = W;
-    /// Bits per octant of an order entry in meta (W = 8: lanes 0..7; W = 4: lanes 0..3).
-    static constexpr int order_bits = W == 8 ? 3 : 2;
+    /// Bits per octant of an order entry in meta (lanes 0..W-1).
+    static constexpr int order_bits = W == 8 ? 3 : W == 4 ? 2 : 1;
     /// Leaf counts live in the top byte of meta: leaves hold at most this many primitives.
     static constexpr std::uint32_t max_leaf_count = 255;
 
@@ -67,5 +67,6 @@ struct alignas(64) WideNode {
 
 static_assert(sizeof(WideNode<float, 8>) == 256, "an 8-wide float node fills four cache lines");
 static_assert(sizeof(WideNode<float, 4>) == 128, "a 4-wide float node fills two cache lines");
+static_assert(sizeof(WideNode<float, 2>) == 64, "a binary float node fills one cache line");
 
 }  // namespace bvh

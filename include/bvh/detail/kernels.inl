@@ -64,9 +64,12 @@ struct NodeRay {
         const V enter_x = (planes(near_x) - origin_x) * inverse_x;
         const V enter_y = (planes(near_y) - origin_y) * inverse_y;
         const V enter_z = (planes(near_z) - origin_z) * inverse_z;
-        const V exit_x = (planes(far_offset_x) - origin_x) * far_x;
-        const V exit_y = (planes(far_offset_y) - origin_y) * far_y;
-        const V exit_z = (planes(far_offset_z) - origin_z) * far_z;
+        // The far planes of an axis are the near ones' other half (lo <-> hi): one xor instead
+        // of three more offsets held in registers.
+        constexpr std::size_t other = W * sizeof(T);
+        const V exit_x = (planes(near_x ^ other) - origin_x) * far_x;
+        const V exit_y = (planes(near_y ^ other) - origin_y) * far_y;
+        const V exit_z = (planes(near_z ^ other) - origin_z) * far_z;
         // NaN-aware (0 * inf from an origin on a plane): the running bound is the second operand.
         entry = vmax(enter_z, vmax(enter_y, vmax(enter_x, tmin)));
         V exit = vmin(exit_z, vmin(exit_y, vmin(exit_x, tfar)));
@@ -184,9 +187,9 @@ struct DescendingLanes {
 inline constexpr DescendingLanes descending_lanes{};
 
 /// Pushes the children of `node` in `hits` (at least two) so that the first in visiting order
-/// is popped first, then pops it into (index, meta).
+/// is popped first, then pops it into (index, meta). `octant_shift` = order_bits * octant.
 template <Order order_by, class T, int W>
-BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, const vec<T, W>& keys, int octant,
+BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, const vec<T, W>& keys, int octant_shift,
                                      WalkStack<T, W>& stack, int& size, std::uint32_t& index, std::uint32_t& meta) {
 #if BVH_KERNEL_LEVEL >= BVH_LEVEL_AVX2
     if constexpr (std::is_same_v<T, float> && W == 8 && order_by != Order::keys) {
@@ -196,7 +199,7 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
         const __m256i seven = _mm256_set1_epi32(7);
         __m256i order;
         if constexpr (order_by == Order::octant) {
-            const __m256i by_octant = _mm256_and_si256(_mm256_srl_epi32(meta_lanes, _mm_cvtsi32_si128(3 * octant)), seven);
+            const __m256i by_octant = _mm256_and_si256(_mm256_srl_epi32(meta_lanes, _mm_cvtsi32_si128(octant_shift)), seven);
             const __m256i lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
             const __m256i hit_lanes = _mm256_cmpeq_epi32(_mm256_and_si256(_mm256_set1_epi32(int(hits)), lane_bits), lane_bits);
             const unsigned hits_in_order = unsigned(_mm256_movemask_ps(
@@ -223,7 +226,7 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
     int lanes[W];  // visiting order
     int n = 0;
     for (int position = 0; position < W; ++position) {
-        const int lane = order_by == Order::octant ? node.ordered_lane(octant, position) : position;
+        const int lane = order_by == Order::octant ? int(node.meta[position] >> octant_shift) & (W - 1) : position;
         if (!(hits >> lane & 1u)) continue;
         int at = n++;
         if constexpr (order_by == Order::keys)
@@ -265,13 +268,15 @@ BVH_ALWAYS_INLINE void prefetch_children(const WideNode<T, W>* nodes, const Wide
 /// `cutoff()` the largest key still worth popping, `octant()` the order to use, and
 /// `limit()` / `set_limit(t)` the ray's tmax (+inf and a no-op for tests of no ray). `leaf` is
 /// called with (first entry, count, limit) for each leaf reached: it may lower the limit, and
-/// returns true to stop; leaf.address(first entry) is prefetched. The test is taken by value
-/// and the leaf never sees it: as a local of this (inlined) function it stays in registers,
-/// where a reference would make every store to the stack reload it (13 % more instructions
-/// per closest hit). Stack of WalkStack's fixed size, no recursion or allocation.
+/// returns true to stop; leaf.address(first entry) is prefetched. The walk returns the leaf.
+/// Test and leaf are taken by value: as locals of this (inlined) function they can stay in
+/// registers, where through references every store to the stack made g++ reload them (13 %
+/// more instructions per closest hit, and 5 % more time). Stack of WalkStack's fixed size, no
+/// recursion or allocation.
 template <Order order_by, class T, int W, class Test, class Leaf, class Counters>
-BVH_ALWAYS_INLINE void walk(const WideNode<T, W>* nodes, Test test, Leaf& leaf, Counters& counters) {
+BVH_ALWAYS_INLINE Leaf walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, Counters& counters) {
     WalkStack<T, W> stack;
+    const int octant_shift = WideNode<T, W>::order_bits * test.octant();
     int size = 0;  // a local, not a member: stores into the stack's arrays could alias it
     std::uint32_t index = 0, meta = 0;  // the root, an inner node
     for (;;) {
@@ -290,19 +295,19 @@ BVH_ALWAYS_INLINE void walk(const WideNode<T, W>* nodes, Test test, Leaf& leaf, 
             // Children fetched before they are needed: the walk of an incoherent ray is a chain
             // of cache misses otherwise (bunny incoherent rays: 4 % less time).
             prefetch_children(nodes, node, hits, leaf);
-            push_children<order_by>(node, hits, keys, test.octant(), stack, size, index, meta);
+            push_children<order_by>(node, hits, keys, octant_shift, stack, size, index, meta);
         }
         {
             const std::uint32_t count = WideNode<T, W>::count_of(meta);
             counters.leaf(count);
             const T before = test.limit();
             T limit = before;
-            if (leaf(index, count, limit)) return;
+            if (leaf(index, count, limit)) return leaf;
             if (limit != before) test.set_limit(limit);
         }
     pop:
         do {
-            if (size == 0) return;
+            if (size == 0) return leaf;
             --size;
         } while (stack.key[size] > test.cutoff());
         index = stack.index[size];
@@ -375,6 +380,17 @@ private:
     alignas(PackRay<T>) unsigned char storage_[sizeof(PackRay<T>)];
 };
 
+/// A leaf callback held by reference, for walks whose caller reads the leaf's state afterwards.
+template <class Leaf>
+struct LeafByReference {
+    Leaf& leaf;
+    BVH_ALWAYS_INLINE const void* address(std::uint32_t first) const { return leaf.address(first); }
+    template <class T>
+    BVH_ALWAYS_INLINE bool operator()(std::uint32_t first, std::uint32_t count, T& limit) {
+        return leaf(first, count, limit);
+    }
+};
+
 /// The entry points of this kernel set, as static members so that a caller holding the set's
 /// type (from with_kernels) reaches all of them.
 struct Set {
@@ -389,25 +405,21 @@ struct Set {
     template <class T, int W, class Counters>
     static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
                                              const Ray<T>& ray, Counters& counters) {
-        PackLeaf<T, W, false> leaf(packs, ray);
-        walk<Order::octant>(nodes, RayTest<T, W>(ray), leaf, counters);
-        return leaf.best();
+        return walk<Order::octant>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, false>(packs, ray), counters).best();
     }
 
     /// Children in lane order: an occlusion ray stops at any hit, so sorting would buy little.
     template <class T, int W, class Counters>
     static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
                         Counters& counters) {
-        PackLeaf<T, W, true> leaf(packs, ray);
-        walk<Order::lanes>(nodes, RayTest<T, W>(ray), leaf, counters);
-        return leaf.found();
+        return walk<Order::lanes>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, true>(packs, ray), counters).found();
     }
 
     /// The walk for a ray with any leaf callback: `leaf(first, count, tmax)` may lower tmax
     /// (the current one, in and out) to cut off farther boxes, and returns true to stop.
     template <Order order_by, class T, int W, class Leaf, class Counters>
     static void walk_ray(const WideNode<T, W>* nodes, const Ray<T>& ray, Leaf& leaf, Counters& counters) {
-        walk<order_by>(nodes, RayTest<T, W>(ray), leaf, counters);
+        walk<order_by>(nodes, RayTest<T, W>(ray), LeafByReference<Leaf>{leaf}, counters);
     }
 
     /// The walk for a region: every child whose box overlaps it, in lane order.
@@ -425,7 +437,7 @@ struct Set {
             void set_limit(T) {}
         } test{NodeRegion<T, W>(region)};
         ::bvh::detail::NoCounters counters;
-        walk<Order::lanes>(nodes, test, leaf, counters);
+        walk<Order::lanes>(nodes, test, LeafByReference<Leaf>{leaf}, counters);
     }
 
     /// The walk for a user's node visitor, box by box: enter(box, key) per used lane, children
@@ -455,7 +467,7 @@ struct Set {
             void set_limit(T) {}
         } test{visitor};
         ::bvh::detail::NoCounters counters;
-        walk<Order::keys>(nodes, test, leaf, counters);
+        walk<Order::keys>(nodes, test, LeafByReference<Leaf>{leaf}, counters);
     }
 
     /// The box test of one wide node on its own (for tests): the ray prepared as the walk

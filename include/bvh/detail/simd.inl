@@ -107,6 +107,28 @@ BVH_ALWAYS_INLINE mask_f4 operator&(mask_f4 a, mask_f4 b) { return {_mm_and_ps(a
 BVH_ALWAYS_INLINE mask_f4 and_not(mask_f4 a, mask_f4 b) { return {_mm_andnot_ps(b.v, a.v)}; }
 BVH_ALWAYS_INLINE unsigned bits(mask_f4 m) { return unsigned(_mm_movemask_ps(m.v)); }
 
+// --- 2 floats, in the low half of an SSE register (the binary layout)
+template <>
+struct vec<float, 2> {
+    __m128 v;
+};
+struct mask_f2 {
+    __m128 v;
+};
+BVH_ALWAYS_INLINE vec<float, 2> load(const float* p, vec<float, 2>*) {
+    return {_mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(p)))};
+}
+BVH_ALWAYS_INLINE vec<float, 2> splat(float x, vec<float, 2>*) { return {_mm_set1_ps(x)}; }
+BVH_ALWAYS_INLINE void store(float* p, vec<float, 2> a) { _mm_storel_pi(reinterpret_cast<__m64*>(p), a.v); }
+BVH_ALWAYS_INLINE vec<float, 2> operator-(vec<float, 2> a, vec<float, 2> b) { return {_mm_sub_ps(a.v, b.v)}; }
+BVH_ALWAYS_INLINE vec<float, 2> operator+(vec<float, 2> a, vec<float, 2> b) { return {_mm_add_ps(a.v, b.v)}; }
+BVH_ALWAYS_INLINE vec<float, 2> operator*(vec<float, 2> a, vec<float, 2> b) { return {opaque_vector(_mm_mul_ps(a.v, b.v))}; }
+BVH_ALWAYS_INLINE vec<float, 2> vmin(vec<float, 2> a, vec<float, 2> b) { return {_mm_min_ps(a.v, b.v)}; }
+BVH_ALWAYS_INLINE vec<float, 2> vmax(vec<float, 2> a, vec<float, 2> b) { return {_mm_max_ps(a.v, b.v)}; }
+BVH_ALWAYS_INLINE mask_f2 cmp_le(vec<float, 2> a, vec<float, 2> b) { return {_mm_cmple_ps(a.v, b.v)}; }
+BVH_ALWAYS_INLINE mask_f2 operator&(mask_f2 a, mask_f2 b) { return {_mm_and_ps(a.v, b.v)}; }
+BVH_ALWAYS_INLINE unsigned bits(mask_f2 m) { return unsigned(_mm_movemask_ps(m.v)) & 3u; }
+
 // --- 2 doubles
 template <>
 struct vec<double, 2> {
