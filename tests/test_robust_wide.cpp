@@ -333,7 +333,8 @@ TEMPLATE_TEST_CASE("layout: the binary view is the builder's tree, node for node
     for (std::size_t i = 0; i < triangles.size(); ++i)
         refs[i] = {triangles[i].bounds(), triangles[i].centroid(), std::uint32_t(i)};
     const bvh::BuildOptions options;
-    const auto built = bvh::detail::Builder<T, bvh::BinnedSahSplit<>, 4>::build(refs, options, bvh::BinnedSahSplit<>{}, {}, 4);
+    bvh::SequentialExecutor executor;
+    const auto built = bvh::detail::Builder<T, bvh::BinnedSahSplit<>, 4>::build(refs, options, bvh::BinnedSahSplit<>{}, executor, 4);
     const auto compare = [&](const auto& tree) {
         const auto& nodes = tree.nodes();
         REQUIRE(nodes.size() == built.size());

@@ -7,11 +7,20 @@
 #include "bvh/platform.hpp"
 
 namespace bvh {
+class Executor;
+}
+
+namespace bvh {
 
 /// Options of Bvh construction. The defaults suit triangle meshes.
 struct BuildOptions {
-    /// Worker threads; 0 = all hardware threads. The tree is the same for every value.
+    /// Worker threads; 0 = all hardware threads. The tree is the same for every value. A build
+    /// starts them once (a ThreadPool) for all its phases, unless `executor` is given.
     std::size_t threads = 0;
+    /// Runs the build's parallel phases instead of a pool of `threads` (executor.hpp): a
+    /// renderer's own pool, or a ThreadPool kept across builds. Not owned; used by one build at
+    /// a time. The tree is the same for every executor.
+    Executor* executor = nullptr;
     /// SAH cost of visiting an inner node (testing its two child boxes), relative to
     /// intersection_cost. Measured on the bunny and armadillo (1 thread): trace speed is flat
     /// for 1.5..3 (within 3 %), and 2 gives 35 % fewer nodes and faster builds than 1.

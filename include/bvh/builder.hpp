@@ -11,10 +11,10 @@
 #include <exception>
 #include <mutex>
 #include <optional>
-#include <thread>
 #include <vector>
 
 #include "bvh/build_options.hpp"
+#include "bvh/executor.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
@@ -38,17 +38,16 @@ public:
     using Node = BvhNode<T>;
 
     /// Reorders `refs` into leaf order and returns the nodes, root first, in `storage` (its
-    /// contents dropped, its capacity reused). `leaf_block`: primitives a leaf tests at once
-    /// (SplitTask::leaf_block).
+    /// contents dropped, its capacity reused), on the workers of `executor`. `leaf_block`:
+    /// primitives a leaf tests at once (SplitTask::leaf_block).
     static std::vector<Node> build(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy,
-                                   std::vector<Node> storage = {}, std::size_t leaf_block = 1) {
+                                   Executor& executor, std::size_t leaf_block = 1, std::vector<Node> storage = {}) {
         storage.clear();
         if (refs.empty()) return storage;
         Builder builder(refs, options, policy, leaf_block);
-        const std::size_t threads = resolve_threads(options.threads);
-        const ChildBounds<T> root = builder.root_bounds(threads);
-        if (threads > 1 && refs.size() >= 2 * std::max<std::size_t>(options.parallel_threshold, 1))
-            return builder.build_parallel(threads, root, std::move(storage));
+        const ChildBounds<T> root = builder.root_bounds(executor);
+        if (executor.size() > 1 && refs.size() >= 2 * std::max<std::size_t>(options.parallel_threshold, 1))
+            return builder.build_parallel(executor, root, std::move(storage));
         std::vector<Node> nodes = std::move(storage);
         reserve_huge(nodes, expected_nodes(refs.size()));
         nodes.emplace_back();
@@ -73,10 +72,10 @@ private:
     }
 
     /// Box and centroid box of all refs; in parallel chunks (unions do not depend on the order).
-    ChildBounds<T> root_bounds(std::size_t threads) const {
+    ChildBounds<T> root_bounds(Executor& executor) const {
         LaneBox<T> lane_bounds, lane_centroids;
         std::mutex merge;
-        for_each_chunk(refs_.size(), threads, std::size_t(1) << 16, [&](std::size_t begin, std::size_t end) {
+        for_each_chunk(executor, refs_.size(), std::size_t(1) << 16, [&](std::size_t begin, std::size_t end) {
             const ChildBounds<T> chunk = bounds_of(begin, end);
             const std::lock_guard<std::mutex> lock(merge);
             lane_bounds.extend(LaneBox<T>(chunk.bounds));
@@ -183,7 +182,10 @@ private:
         ChildBounds<T> boxes;
     };
 
-    std::vector<Node> build_parallel(std::size_t threads, const ChildBounds<T>& root, std::vector<Node> storage) {
+    /// The workers need not run at once: one that finds nothing to do while others are busy
+    /// waits, but a worker alone takes every task in turn.
+    std::vector<Node> build_parallel(Executor& executor, const ChildBounds<T>& root, std::vector<Node> storage) {
+        const std::size_t threads = executor.size();
         const std::size_t n = refs_.size();
         cut_ = std::max({options_.parallel_threshold, n / (8 * threads), std::size_t(2)});
         top_.reserve(64);
@@ -202,24 +204,10 @@ private:
                 wake_.notify_all();
             }
         };
-        std::vector<std::thread> workers;
-        workers.reserve(threads - 1);
-        try {
-            for (std::size_t w = 1; w < threads; ++w) workers.emplace_back(work, w);
-        } catch (...) {
-            {
-                const std::lock_guard<std::mutex> lock(mutex_);
-                failed_ = true;
-                wake_.notify_all();
-            }
-            for (auto& thread : workers) thread.join();
-            throw;
-        }
-        work(0);
-        for (auto& thread : workers) thread.join();
+        executor.run(work);
         for (auto& failure : failures)
             if (failure) std::rethrow_exception(failure);
-        return assemble(threads, std::move(storage));
+        return assemble(executor, std::move(storage));
     }
 
     void run_tasks(std::size_t worker) {
@@ -283,7 +271,7 @@ private:
     }
 
     /// Lays the top nodes and the subtrees out depth first, as build_node would have.
-    std::vector<Node> assemble(std::size_t threads, std::vector<Node> nodes) {
+    std::vector<Node> assemble(Executor& executor, std::vector<Node> nodes) {
         struct Copy {
             const TopNode* subtree;
             std::size_t base;  ///< where the subtree's nodes after its root go
@@ -321,7 +309,7 @@ private:
                 next += 2;
             }
         }
-        for_each_chunk(copies.size(), threads, 2, [&](std::size_t first, std::size_t last) {
+        for_each_chunk(executor, copies.size(), 2, [&](std::size_t first, std::size_t last) {
             for (std::size_t c = first; c < last; ++c) {
                 const TopNode& top = *copies[c].subtree;
                 const Node* from = arenas_[top.worker].data() + top.offset;

@@ -120,7 +120,7 @@ public:
     /// first pack, in `first_pack` (indexed by binary node).
     template <class Refs>
     void build(const std::vector<Triangle<T>>& triangles, const Refs& leaf_order, const std::vector<BvhNode<T>>& binary,
-               std::size_t threads, std::vector<std::uint32_t>& first_pack) {
+               Executor& executor, std::vector<std::uint32_t>& first_pack) {
         size_ = triangles.size();
         packs_.clear();
         first_.clear();
@@ -135,7 +135,7 @@ public:
         detail::reserve_huge(packs_, start.back(), true);
         packs_.resize(start.back());
         first_.resize(start.back());
-        detail::for_each_chunk(leaves.size(), threads, std::size_t(1) << 14, [&](std::size_t begin, std::size_t end) {
+        detail::for_each_chunk(executor, leaves.size(), std::size_t(1) << 14, [&](std::size_t begin, std::size_t end) {
             for (std::size_t k = begin; k < end; ++k) {
                 const std::uint32_t first = leaves[k].first, count = leaves[k].count;
                 for (std::uint32_t p = 0; p < packs_for(count); ++p) {
@@ -205,11 +205,11 @@ public:
     /// index of leaf-order position i. The input vector becomes the storage when it is small
     /// enough to permute in place.
     template <class Refs>
-    void build(std::vector<Primitive>& primitives, Refs& leaf_order, std::size_t threads) {
+    void build(std::vector<Primitive>& primitives, Refs& leaf_order, Executor& executor) {
         constexpr std::size_t parallel_items = 1 << 16;
         detail::reserve_huge(ids_, leaf_order.size(), true);
         ids_.resize(leaf_order.size());
-        detail::for_each_chunk(leaf_order.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+        detail::for_each_chunk(executor, leaf_order.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) ids_[i] = leaf_order[i].index;
         });
         // In place while the input fits a cache; beyond that a cycle is a chain of dependent
@@ -226,7 +226,7 @@ public:
         detail::reserve_huge(primitives_, leaf_order.size(), true);
         if constexpr (std::is_default_constructible_v<Primitive>) {
             primitives_.resize(leaf_order.size());
-            detail::for_each_chunk(leaf_order.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+            detail::for_each_chunk(executor, leaf_order.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t i = begin; i < end; ++i) primitives_[i] = std::move(primitives[leaf_order[i].index]);
             });
         } else {

@@ -21,6 +21,7 @@
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
 #include "bvh/collapse.hpp"
+#include "bvh/executor.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/kernels.hpp"
@@ -344,11 +345,23 @@ private:
         if (!isa_available(isa))
             throw std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
                                         ", but those kernels are not compiled in or this CPU cannot run them");
-        const std::size_t threads = detail::resolve_threads(options_.threads);
+        // The threads are resolved here, once: every phase of the build runs on this executor.
+        std::optional<ThreadPool> pool;
+        SequentialExecutor sequential;
+        Executor* executor = options_.executor;
+        if (!executor) {
+            const std::size_t threads = detail::resolve_threads(options_.threads);
+            // Inputs the builder would build on one thread anyway start no thread.
+            const std::size_t parallel_build = 2 * std::max<std::size_t>(options_.parallel_threshold, 1);
+            if (threads > 1 && primitives.size() >= std::min(parallel_build, parallel_items))
+                executor = &pool.emplace(threads);
+            else
+                executor = &sequential;
+        }
         detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
-        detail::for_each_chunk(primitives.size(), threads, parallel_items, [&](std::size_t begin, std::size_t end) {
+        detail::for_each_chunk(*executor, primitives.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
             for (std::size_t i = begin; i < end; ++i) {
                 const Aabb<Scalar> box = primitives[i].bounds();
                 const Vec3<Scalar> centroid = primitives[i].centroid();
@@ -362,7 +375,7 @@ private:
         isa_ = isa;
         binary_.reset();
         try {
-            build_valid(primitives, refs, threads, policy);
+            build_valid(primitives, refs, *executor, policy);
         } catch (...) {
             wide_.clear();
             storage_.clear();
@@ -382,20 +395,20 @@ private:
 
     /// build() after validation: refs hold every primitive's bounds, in input order.
     void build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
-                     std::size_t threads, const SplitPolicy& policy) {
+                     Executor& executor, const SplitPolicy& policy) {
         const std::vector<Node> binary =
-            detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, {}, leaf_block);
+            detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, executor, leaf_block);
         bounds_ = binary.empty() ? Aabb<Scalar>{} : binary[0].bounds;
         if constexpr (packed) {
             std::vector<std::uint32_t> first_pack;
-            storage_.build(primitives, refs, binary, threads, first_pack);
+            storage_.build(primitives, refs, binary, executor, first_pack);
             std::vector<Primitive>().swap(primitives);  // the packs are the only copy
             detail::collapse(binary, wide_, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return first_pack[n]; });
         } else {
             detail::collapse(binary, wide_, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return binary[n].index; });
-            storage_.build(primitives, refs, threads);
+            storage_.build(primitives, refs, executor);
         }
     }
 
