@@ -109,3 +109,25 @@ TEST_CASE("binned SAH with equal bin counts ignores the node size", "[policy][bi
         CHECK(*chosen == Approx(best_plane_cost(refs, centroids, 16)).epsilon(1e-6));
     }
 }
+
+TEST_CASE("binned SAH keeps every bin index in range when centroids lie outside the centroid box",
+          "[policies][hostile]") {
+    // A user policy can hand the builder (and so the next call of the library's own policy) a
+    // centroid box that is too small: centroids below it once gave negative bin indices.
+    bvh_support::Random random(3);
+    std::vector<Ref> refs;
+    for (std::uint32_t i = 0; i < 300; ++i) {
+        const bvh::Vec3<float> c(float(random.uniform(-1, 1)), float(random.uniform(-1, 1)), float(random.uniform(-1, 1)));
+        refs.push_back({{c - 0.01f, c + 0.01f}, c, i});
+    }
+    bvh::Aabb<float> bounds, small{bvh::Vec3<float>(-0.1f), bvh::Vec3<float>(0.1f)};
+    for (const Ref& ref : refs) bounds.extend(ref.bounds);
+    const bvh::BuildOptions options;
+    for (const std::size_t size : {std::size_t(100), std::size_t(300)}) {  // both bin counts
+        bvh::SplitTask<float> task{refs.data(), refs.data() + size, bounds, small, 0, 4, options, 4};
+        const auto split = bvh::BinnedSahSplit<>{}(task);
+        REQUIRE(split.has_value());
+        CHECK(split->left_count > 0);
+        CHECK(split->left_count < size);
+    }
+}

@@ -8,9 +8,13 @@
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <exception>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include "bvh/build_options.hpp"
@@ -118,8 +122,10 @@ private:
             if (split) {
                 if (split->left_count) {
                     left_count = split->left_count;
-                    children = split->children;
+                    // A user policy's boxes are not trusted: recomputed below (children unset).
+                    if constexpr (is_trusted_policy_v<Policy>) children = split->children;
                 } else {
+                    if constexpr (!is_trusted_policy_v<Policy>) check_axis(split->axis);
                     left_count = partition(begin, end, *split, children);
                 }
             }
@@ -327,6 +333,13 @@ private:
         return node;
     }
 
+    /// A plane split's axis indexes the centroid: anything but 0, 1, 2 is a policy's mistake.
+    static void check_axis(int axis) {
+        if (axis < 0 || axis > 2)
+            throw std::invalid_argument("bvh::Bvh: the split policy returned a plane on axis " + std::to_string(axis) +
+                                        " (expected 0, 1 or 2)");
+    }
+
     /// Partitions by (axis, position) in std::partition's order, gathering both children's
     /// boxes on the way: the separate pass over each child was a fifth of a midpoint build.
     std::size_t partition(std::size_t begin, std::size_t end, const Split<T>& split,
@@ -342,15 +355,27 @@ private:
     }
 
     /// Half of the primitives each side along the longest centroid axis; by input index when
-    /// all centroids coincide. Always leaves both sides non-empty (count >= 2).
+    /// all centroids coincide. Always leaves both sides non-empty (count >= 2). Ordered by the
+    /// bits of the coordinate (a total order, NaN included: a user policy may have written one),
+    /// which for finite values is the numeric order.
     std::size_t median_split(std::size_t begin, std::size_t end, const Aabb<T>& centroid_bounds) {
         const int axis = centroid_bounds.largest_axis();
         Ref* first = refs_.data() + begin;
         Ref* middle = first + (end - begin) / 2;
         std::nth_element(first, middle, refs_.data() + end, [axis](const Ref& a, const Ref& b) {
-            return a.centroid[axis] < b.centroid[axis] || (a.centroid[axis] == b.centroid[axis] && a.index < b.index);
+            const auto ka = total_order(component(a.centroid, axis)), kb = total_order(component(b.centroid, axis));
+            return ka < kb || (ka == kb && a.index < b.index);
         });
         return (end - begin) / 2;
+    }
+
+    /// An unsigned key whose order is the numeric order of finite values (-0 before +0).
+    static auto total_order(T x) {
+        using Bits = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+        Bits bits;
+        std::memcpy(&bits, &x, sizeof bits);
+        constexpr Bits sign = Bits(1) << (8 * sizeof(T) - 1);
+        return (bits & sign) ? Bits(~bits) : Bits(bits | sign);
     }
 
     HugePageVector<Ref>& refs_;

@@ -141,10 +141,9 @@ public:
     }
 
     /// Builds the tree anew over `primitives`, with the same options: the same tree as a new
-    /// Bvh, with its traversal nodes and leaf storage in the storage this tree already has
-    /// (each keeps the largest capacity it has had). Throws as the constructor: a rejected
-    /// primitive or size leaves the tree unchanged, a failure during the build (bad_alloc, an
-    /// exception from the policy or a primitive's move) leaves it empty. Not while another
+    /// Bvh. Throws as the constructor, and any failure (a rejected primitive, bad_alloc, an
+    /// exception from the policy or a primitive's move) leaves the tree as it was: the new tree
+    /// is built in new storage beside the old one, which it then replaces. Not while another
     /// thread queries the tree.
     void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
@@ -335,8 +334,8 @@ private:
         return leaf.best;
     }
 
-    /// Validates `primitives` (members untouched so far), then builds into the members,
-    /// reusing their storage; a failure after validation leaves the tree empty.
+    /// Builds the new tree beside the old one and swaps them at the end (nothing that can throw
+    /// comes after the first member changes), so that any failure leaves the tree as it was.
     void build(std::vector<Primitive> primitives, const SplitPolicy& policy) {
         if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
@@ -372,16 +371,15 @@ private:
                 refs[i] = {box, centroid, std::uint32_t(i)};
             }
         });
+        detail::WideTree<Scalar, Width> wide;
+        Storage storage;
+        const std::vector<Node> binary = build_valid(primitives, refs, *executor, policy, wide, storage);
+        // Commit: moves of vectors and copies of plain values.
+        wide_ = std::move(wide);
+        storage_ = std::move(storage);
+        bounds_ = binary.empty() ? Aabb<Scalar>{} : binary[0].bounds;
         isa_ = isa;
         binary_.reset();
-        try {
-            build_valid(primitives, refs, *executor, policy);
-        } catch (...) {
-            wide_.clear();
-            storage_.clear();
-            bounds_ = {};
-            throw;
-        }
     }
 
     /// Loops over fewer items than this (validation) stay on one thread.
@@ -393,22 +391,51 @@ private:
     /// Primitives a leaf tests at once, for the SAH: a triangle pack holds 4.
     static constexpr std::size_t leaf_block = packed ? std::size_t(TrianglePack<Scalar>::lanes) : 1;
 
-    /// build() after validation: refs hold every primitive's bounds, in input order.
-    void build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
-                     Executor& executor, const SplitPolicy& policy) {
-        const std::vector<Node> binary =
+    /// build() after validation (refs hold every primitive's bounds, in input order), into
+    /// `wide` and `storage`; returns the binary tree.
+    std::vector<Node> build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
+                                  Executor& executor, const SplitPolicy& policy, detail::WideTree<Scalar, Width>& wide,
+                                  Storage& storage) const {
+        std::vector<Node> binary =
             detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, executor, leaf_block);
-        bounds_ = binary.empty() ? Aabb<Scalar>{} : binary[0].bounds;
+        if constexpr (!is_trusted_policy_v<SplitPolicy>) check_policy_output(primitives, refs, binary);
         if constexpr (packed) {
             std::vector<std::uint32_t> first_pack;
-            storage_.build(primitives, refs, binary, executor, first_pack);
+            storage.build(primitives, refs, binary, executor, first_pack);
             std::vector<Primitive>().swap(primitives);  // the packs are the only copy
-            detail::collapse(binary, wide_, node_test_cost, leaf_test_cost, leaf_block,
+            detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return first_pack[n]; });
         } else {
-            detail::collapse(binary, wide_, node_test_cost, leaf_test_cost, leaf_block,
+            detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return binary[n].index; });
-            storage_.build(primitives, refs, executor);
+            storage.build(primitives, refs, executor);
+        }
+        return binary;
+    }
+
+    /// After a policy that is not the library's own: the references must still name every input
+    /// primitive once, and every box is recomputed from the primitives' own bounds (leaves) and
+    /// the children's boxes (inner nodes), whatever the policy did to the references' boxes or
+    /// handed back as the children's.
+    static void check_policy_output(const std::vector<Primitive>& primitives,
+                                    const detail::HugePageVector<PrimitiveRef<Scalar>>& refs, std::vector<Node>& binary) {
+        std::vector<bool> seen(primitives.size(), false);
+        for (const auto& ref : refs) {
+            if (ref.index >= primitives.size() || seen[ref.index])
+                throw std::invalid_argument("bvh::Bvh: the split policy changed the primitive references (input index " +
+                                            std::to_string(ref.index) +
+                                            (ref.index >= primitives.size() ? " is out of range)" : " appears twice)"));
+            seen[ref.index] = true;
+        }
+        for (std::size_t n = binary.size(); n-- > 0;) {  // children come after their parent
+            Node& node = binary[n];
+            Aabb<Scalar> box;
+            if (node.is_leaf()) {
+                for (std::uint32_t i = node.index; i < node.index + node.count; ++i) box.extend(primitives[refs[i].index].bounds());
+            } else {
+                box = merge(binary[node.index].bounds, binary[node.index + 1].bounds);
+            }
+            node.bounds = box;
         }
     }
 

@@ -16,7 +16,8 @@
 #include <optional>
 #include <type_traits>
 
-#if defined(__SSE2__)
+#include "bvh/platform.hpp"
+#if BVH_BASELINE_LEVEL >= BVH_LEVEL_SSE2
 #include <emmintrin.h>
 #endif
 
@@ -56,31 +57,36 @@ private:
         for (int axis = 0; axis < 3; ++axis)
             if (extent[axis] > 0) scale[axis] = T(B) / extent[axis];
         // (c - origin) * scale is exact under power-of-two scaling of the scene.
-        // Clamped before the conversion, which keeps it in range (NaN, from a tiny extent whose
-        // scale overflowed, goes to the last bin).
+        // Clamped on both sides before the conversion, which keeps it in range: NaN (from a tiny
+        // extent whose scale overflowed) goes to the last bin, and a centroid outside the
+        // node's centroid box (a user policy's wrong child boxes) to the nearest end bin.
         const auto bin_of = [&](const PrimitiveRef<T>& ref, int axis) {
             const T position = (ref.centroid[axis] - origin[axis]) * scale[axis];
-            return std::size_t(position < T(B - 1) ? position : T(B - 1));
+            const T below_last = position < T(B - 1) ? position : T(B - 1);
+            return std::size_t(below_last > T(0) ? below_last : T(0));
         };
         // The same bins, three axes at once in 4 lanes. g++ does not vectorise this; for float
-        // it is written with SSE2 (min_ps also sends NaN to the last bin).
+        // it is written with SSE2, the x86-64 baseline (min_ps also sends NaN to the last bin):
+        // AVX2 would not widen 4 lanes, so the binning has no dispatched variant.
         const T lane_origin[4] = {origin.x, origin.y, origin.z, origin.z};
         const T lane_scale[4] = {scale.x, scale.y, scale.z, scale.z};
         const auto bins_of = [&](const PrimitiveRef<T>& ref, std::int32_t (&b)[4]) {
-#if defined(__SSE2__)
+#if BVH_BASELINE_LEVEL >= BVH_LEVEL_SSE2
             if constexpr (std::is_same_v<T, float>) {
                 static_assert(offsetof(PrimitiveRef<float>, index) == offsetof(PrimitiveRef<float>, centroid) + 12);
                 __m128 c = _mm_loadu_ps(&ref.centroid.x);  // x y z and the index's bits
                 c = _mm_shuffle_ps(c, c, _MM_SHUFFLE(2, 2, 1, 0));
                 const __m128 position = _mm_mul_ps(_mm_sub_ps(c, _mm_loadu_ps(lane_origin)), _mm_loadu_ps(lane_scale));
-                _mm_storeu_si128(reinterpret_cast<__m128i*>(b), _mm_cvttps_epi32(_mm_min_ps(position, _mm_set1_ps(T(B - 1)))));
+                const __m128 clamped = _mm_max_ps(_mm_min_ps(position, _mm_set1_ps(T(B - 1))), _mm_setzero_ps());
+                _mm_storeu_si128(reinterpret_cast<__m128i*>(b), _mm_cvttps_epi32(clamped));
                 return;
             }
 #endif
             const T c[4] = {ref.centroid.x, ref.centroid.y, ref.centroid.z, ref.centroid.z};
             for (int k = 0; k < 4; ++k) {
                 const T position = (c[k] - lane_origin[k]) * lane_scale[k];
-                b[k] = std::int32_t(position < T(B - 1) ? position : T(B - 1));
+                const T below_last = position < T(B - 1) ? position : T(B - 1);
+                b[k] = std::int32_t(below_last > T(0) ? below_last : T(0));
             }
         };
         const auto add = [&](BinSet<T, B>& set, const PrimitiveRef<T>& ref) {
@@ -167,5 +173,8 @@ private:
         }
     };
 };
+
+template <std::size_t Bins, std::size_t LargeNodeBins>
+struct is_trusted_policy<BinnedSahSplit<Bins, LargeNodeBins>> : std::true_type {};
 
 }  // namespace bvh

@@ -25,4 +25,7 @@ struct MedianSplit {
     }
 };
 
+template <>
+struct is_trusted_policy<MedianSplit> : std::true_type {};
+
 }  // namespace bvh

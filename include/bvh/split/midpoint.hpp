@@ -18,4 +18,7 @@ struct MidpointSplit {
     }
 };
 
+template <>
+struct is_trusted_policy<MidpointSplit> : std::true_type {};
+
 }  // namespace bvh

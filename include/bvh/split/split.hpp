@@ -23,11 +23,23 @@
 #include <cstddef>
 #include <cstdint>
 #include <optional>
+#include <type_traits>
 
 #include "bvh/aabb.hpp"
 #include "bvh/build_options.hpp"
 
 namespace bvh {
+
+/// True for the library's own policies, whose results the builder takes as they are. What any
+/// other policy returns is checked: a plane's axis must be 0, 1 or 2 (else std::invalid_argument
+/// naming it), the children's boxes it hands back are recomputed, and after the build the
+/// references must still be a permutation of the input (else std::invalid_argument) and every
+/// box of the tree is recomputed from the primitives. A user policy can make a tree slow, but
+/// never wrong.
+template <class Policy>
+struct is_trusted_policy : std::false_type {};
+template <class Policy>
+inline constexpr bool is_trusted_policy_v = is_trusted_policy<Policy>::value;
 
 /// What the builder knows of one primitive: its box, its centroid, its input index.
 template <class T>

@@ -215,4 +215,7 @@ private:
     }
 };
 
+template <>
+struct is_trusted_policy<SweepSahSplit> : std::true_type {};
+
 }  // namespace bvh
