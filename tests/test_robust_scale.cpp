@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstdint>
+#include <string>
+#include <type_traits>
 #include <vector>
 
 #include <bvh/bvh.hpp>
@@ -138,4 +140,104 @@ TEST_CASE("scale: millimetre and micrometre triangles are hit like unit ones (no
         INFO("scale " << factor << ", " << count << " rays from the centre");
         CHECK(misses == 0);
     }
+}
+
+namespace {
+
+template <class T>
+bvh::Vec3<T> times_power_of_two(const bvh::Vec3<T>& v, int exponent) {
+    return {std::ldexp(v.x, exponent), std::ldexp(v.y, exponent), std::ldexp(v.z, exponent)};
+}
+
+/// Triangles whose vertices are multiples of 2^-9 in [0, 1.25]: exact at every scale 2^s with
+/// s in [-140, 127] for float (and the matching range for double), subnormal ones included.
+template <class T>
+std::vector<bvh::Triangle<T>> lattice_scene(std::size_t count) {
+    bvh_support::Random random(17);
+    const auto c = [&] { return T(int(random.below(129))) / T(128); };
+    std::vector<bvh::Triangle<T>> out;
+    for (std::size_t i = 0; i < count; ++i) {
+        const bvh::Vec3<T> a(c(), c(), c());
+        out.push_back({a, a + bvh::Vec3<T>(c(), 0, c()) / T(4), a + bvh::Vec3<T>(0, c(), c()) / T(4)});
+    }
+    return out;
+}
+
+/// Rays over the lattice scene: lattice origins, directions of lattice components, a quarter
+/// of them with a component 2^-20 beside components of order 1 (subnormal at small scales,
+/// while the others are not), a quarter with a zero component.
+template <class T>
+std::vector<bvh::Ray<T>> lattice_rays(std::size_t count) {
+    bvh_support::Random random(23);
+    std::vector<bvh::Ray<T>> rays;
+    for (std::size_t i = 0; i < count; ++i) {
+        bvh::Ray<T> ray{{T(int(random.below(129))) / 64 - T(0.5), T(int(random.below(129))) / 64 - T(0.5), -1},
+                        {T(int(random.below(65)) - 32) / 64, T(int(random.below(65)) - 32) / 64, 1}};
+        if (i % 4 == 1) ray.direction.y = std::ldexp(T(1), -20);
+        if (i % 4 == 2) ray.direction.x = 0;
+        if (i % 8 == 3) ray.tmax = T(1.5);
+        rays.push_back(ray);
+    }
+    return rays;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("scale: every power of two at which the scene is exact gives the same answers, subnormal included",
+                   "[robust][scale][subnormal]", float, double) {
+    using T = TestType;
+    using Tree = bvh::Bvh<bvh::Triangle<T>>;
+    const auto triangles = lattice_scene<T>(300);
+    const auto rays = lattice_rays<T>(effort(400));
+    const Tree base(triangles);
+    std::size_t base_hits = 0;
+    for (const auto& ray : rays) base_hits += base.closest_hit(ray).has_value();
+    REQUIRE(base_hits > rays.size() / 10);
+    // float: every exponent the lattice survives; double: the same around both ends of its range.
+    std::vector<int> exponents;
+    if constexpr (std::is_same_v<T, float>) {
+        for (int s = -140; s <= 127; ++s) exponents.push_back(s);
+    } else {
+        for (int s = -1065; s <= -900; ++s) exponents.push_back(s);
+        for (int s = 900; s <= 1023; ++s) exponents.push_back(s);
+        for (int s = -40; s <= 40; s += 8) exponents.push_back(s);
+    }
+    std::size_t scales = 0, compared = 0, tree_wrong = 0, triangle_wrong = 0, subnormal_directions = 0;
+    std::string first;
+    for (const int s : exponents) {
+        std::vector<bvh::Triangle<T>> scaled;
+        bool exact = true;
+        for (const auto& t : triangles) {
+            scaled.push_back({times_power_of_two(t.p0, s), times_power_of_two(t.p1, s), times_power_of_two(t.p2, s)});
+            exact &= times_power_of_two(scaled.back().p0, -s) == t.p0 && times_power_of_two(scaled.back().p1, -s) == t.p1 &&
+                     times_power_of_two(scaled.back().p2, -s) == t.p2;
+        }
+        REQUIRE(exact);  // the lattice is chosen to be
+        ++scales;
+        const Tree tree(scaled);
+        if (tree.stats().node_count != base.stats().node_count && tree_wrong++ == 0)
+            first = "tree shape at 2^" + std::to_string(s);
+        for (const auto& ray : rays) {
+            const bvh::Ray<T> r{times_power_of_two(ray.origin, s), times_power_of_two(ray.direction, s), ray.tmin, ray.tmax};
+            if (times_power_of_two(r.origin, -s) != ray.origin || times_power_of_two(r.direction, -s) != ray.direction)
+                continue;  // the scaled ray is not this ray scaled: nothing to compare
+            ++compared;
+            subnormal_directions += std::fpclassify(r.direction.y) == FP_SUBNORMAL;
+            const auto a = base.closest_hit(ray), b = tree.closest_hit(r);
+            const bool same = a.has_value() == b.has_value() &&
+                              (!a || (a->primitive == b->primitive && a->t == b->t && a->u == b->u && a->v == b->v)) &&
+                              base.any_hit(ray) == tree.any_hit(r);
+            if (!same && tree_wrong++ == 0) first = "tree at 2^" + std::to_string(s);
+            if (a) {
+                const auto c = triangles[a->primitive].intersect(ray), d = scaled[a->primitive].intersect(r);
+                const bool same_triangle = c.has_value() == d.has_value() && (!c || (c->t == d->t && c->u == d->u));
+                if (!same_triangle && triangle_wrong++ == 0) first += "; Triangle::intersect at 2^" + std::to_string(s);
+            }
+        }
+    }
+    INFO(scales << " scales, " << compared << " rays compared (" << subnormal_directions
+                << " with a subnormal direction component); first difference: " << first);
+    CHECK(subnormal_directions > 0);
+    CHECK(tree_wrong == 0);
+    CHECK(triangle_wrong == 0);
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "bvh/aabb.hpp"
+#include "bvh/frame.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/wide_node.hpp"
@@ -224,12 +225,21 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
     out.nodes.assign(nodes.begin(), nodes.end());
 }
 
+/// Scales every box of `tree` into `frame` (rounded outwards where that is inexact).
+template <class T, int W>
+void apply_frame(WideTree<T, W>& tree, const Frame<T>& frame) {
+    if (frame.identity()) return;
+    for (auto& node : tree.nodes)
+        for (int lane = 0; lane < W; ++lane)
+            if (node.used(lane)) node.set_box(lane, frame.to_outward(node.box(lane)));
+}
+
 /// The binary tree that `tree` was collapsed from, node for node in the builder's order (root
 /// first; a node's two children appended together, then the left subtree, then the right).
-/// Leaf boxes are the wide nodes' lanes, inner boxes the unions of their children's, as the
-/// builder's are; leaves index the primitives in leaf order.
+/// Leaf boxes are the wide nodes' lanes (out of `frame`), inner boxes the unions of their
+/// children's, as the builder's are; leaves index the primitives in leaf order.
 template <class T, int W>
-std::vector<BvhNode<T>> materialize_binary(const WideTree<T, W>& tree) {
+std::vector<BvhNode<T>> materialize_binary(const WideTree<T, W>& tree, const Frame<T>& frame = {}) {
     std::vector<BvhNode<T>> out;
     if (tree.nodes.empty()) return out;
     out.reserve(2 * tree.nodes.size() * W);
@@ -255,9 +265,10 @@ std::vector<BvhNode<T>> materialize_binary(const WideTree<T, W>& tree) {
         const int lane = c.lane++;
         if (node.is_leaf(lane)) {
             const std::uint32_t count = node.count(lane);
-            out[slot] = {node.box(lane), next_leaf_first, count};
+            const Aabb<T> box = frame.from(node.box(lane));
+            out[slot] = {box, next_leaf_first, count};
             next_leaf_first += count;
-            return node.box(lane);
+            return box;
         }
         Cursor child{node.index[lane], 0, 0};  // its treelet's root is this binary node
         return self(self, child, slot);

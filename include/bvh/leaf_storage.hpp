@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "bvh/frame.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
@@ -79,7 +80,7 @@ public:
             using pointer = void;
             using reference = Triangle<T>;
             iterator() = default;
-            Triangle<T> operator*() const { return storage_->packs_[pack_].triangle(lane_); }
+            Triangle<T> operator*() const { return storage_->triangle(pack_, lane_); }
             iterator& operator++() {
                 if (++lane_ == Pack::lanes || storage_->packs_[pack_].id[lane_] == Pack::padding) ++pack_, lane_ = 0;
                 return *this;
@@ -106,7 +107,7 @@ public:
         /// The triangle at leaf-order position i (a binary search over the packs).
         Triangle<T> operator[](std::size_t i) const {
             const auto [pack, lane] = storage_->locate(i);
-            return storage_->packs_[pack].triangle(lane);
+            return storage_->triangle(pack, lane);
         }
         iterator begin() const { return iterator(storage_, 0, 0); }
         iterator end() const { return iterator(storage_, storage_->packs_.size(), 0); }
@@ -115,13 +116,14 @@ public:
         const PackedTriangles* storage_;
     };
 
-    /// Packs `triangles` (input order) for the leaves of `binary`; `leaf_order[i].index` is the
-    /// input index of leaf-order position i. Returns, for each binary node that is a leaf, its
-    /// first pack, in `first_pack` (indexed by binary node).
+    /// Packs `triangles` (input order) for the leaves of `binary`, scaled into `frame`;
+    /// `leaf_order[i].index` is the input index of leaf-order position i. Returns, for each
+    /// binary node that is a leaf, its first pack, in `first_pack` (indexed by binary node).
     template <class Refs>
     void build(const std::vector<Triangle<T>>& triangles, const Refs& leaf_order, const std::vector<BvhNode<T>>& binary,
-               Executor& executor, std::vector<std::uint32_t>& first_pack) {
+               Executor& executor, const detail::Frame<T>& frame, std::vector<std::uint32_t>& first_pack) {
         size_ = triangles.size();
+        frame_ = frame;
         packs_.clear();
         first_.clear();
         first_pack.assign(binary.size(), 0);
@@ -145,7 +147,9 @@ public:
                         const std::uint32_t offset = 4 * p + std::uint32_t(lane);
                         const bool real = offset < count;
                         const std::uint32_t input = leaf_order[first + (real ? offset : 4 * p)].index;
-                        pack.set(lane, triangles[input], real ? input : Pack::padding);
+                        const Triangle<T>& t = triangles[input];
+                        pack.set(lane, frame.identity() ? t : Triangle<T>{frame.to(t.p0), frame.to(t.p1), frame.to(t.p2)},
+                                 real ? input : Pack::padding);
                     }
                 }
             }
@@ -170,11 +174,14 @@ public:
     /// stops when f returns true, and returns whether it did.
     template <class F>
     bool for_each_in_leaf(std::uint32_t first, std::uint32_t count, F&& f) const {
-        for (std::uint32_t i = 0; i < count; ++i) {
-            const Pack& pack = packs_[first + i / 4];
-            if (f(pack.triangle(int(i % 4)), pack.id[i % 4])) return true;
-        }
+        for (std::uint32_t i = 0; i < count; ++i)
+            if (f(triangle(first + i / 4, int(i % 4)), packs_[first + i / 4].id[i % 4])) return true;
         return false;
+    }
+    /// The triangle in lane `lane` of pack `pack`, out of the frame.
+    Triangle<T> triangle(std::size_t pack, int lane) const {
+        const Triangle<T> t = packs_[pack].triangle(lane);
+        return frame_.identity() ? t : Triangle<T>{frame_.from(t.p0), frame_.from(t.p1), frame_.from(t.p2)};
     }
     /// Where the leaf at pack `first` starts (for prefetching).
     const void* address(std::uint32_t first) const { return packs_.data() + first; }
@@ -192,6 +199,7 @@ private:
     detail::HugePageVector<Pack> packs_;
     std::vector<std::uint32_t> first_;  ///< leaf-order position of each pack's lane 0
     std::size_t size_ = 0;
+    detail::Frame<T> frame_;            ///< the packs' coordinates are the triangles' scaled into it
 };
 
 /// Primitives of any other type, in leaf order, with the input index of each.

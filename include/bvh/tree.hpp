@@ -22,6 +22,7 @@
 #include "bvh/builder.hpp"
 #include "bvh/collapse.hpp"
 #include "bvh/executor.hpp"
+#include "bvh/frame.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/kernels.hpp"
@@ -156,7 +157,7 @@ public:
     /// children of an inner node are adjacent. Made from the layout on the first call (the
     /// layout keeps each wide node's shape), then kept: counted in stats().memory_bytes.
     const std::vector<Node>& nodes() const {
-        return binary_.get([&] { return detail::materialize_binary(wide_); });
+        return binary_.get([&] { return detail::materialize_binary(wide_, frame_); });
     }
     /// The primitives in leaf order: leaf `n` of nodes() holds primitives()[n.index, n.index +
     /// n.count). For triangles a read-only view of the packs (elements by value), else the
@@ -167,8 +168,12 @@ public:
     const BuildOptions& options() const { return options_; }
     /// The kernel set the queries run (resolved from BuildOptions::isa).
     Isa isa() const { return isa_; }
-    /// The traversal layout's nodes, root first (wide_node.hpp).
+    /// The traversal layout's nodes, root first (wide_node.hpp), in its frame.
     const detail::HugePageVector<TraversalNode>& traversal_nodes() const { return wide_.nodes; }
+    /// The layout's frame: its boxes (and triangle packs) are the scene's times 2^frame_exponent().
+    /// 0 unless every coordinate lies below 2^-32 or above 2^32 in magnitude; then the scene is
+    /// stored at unit size, where the tests round as they do at any other scale (frame.hpp).
+    int frame_exponent() const { return frame_.exponent(); }
 
     /// The generic front-to-back walk all queries share. `visitor` provides
     ///   bool enter(const Aabb<Scalar>& box, Scalar& key)  // visit box? key orders siblings (smaller first)
@@ -176,6 +181,8 @@ public:
     ///   bool leaf(const Primitive&, std::uint32_t id)     // id = input index; true stops the walk
     /// and may add, to test all children of a traversal node at once,
     ///   unsigned enter_wide(const TraversalNode&, Scalar keys[Width]) const  // bit i: enter lane i
+    /// which sees the node as stored: for a scene whose coordinates all lie below 2^-32 or above
+    /// 2^32, scaled by 2^frame_exponent() (frame.hpp).
     /// Uses a fixed stack and no recursion or allocation. The root's own box is not tested:
     /// the walk starts with its children.
     template <class NodeVisitor>
@@ -189,9 +196,22 @@ public:
                 return storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) { return visitor.leaf(p, id); });
             }
         } leaf{storage_, visitor};
-        detail::with_kernels(isa_, [&](auto kernels) {
-            decltype(kernels)::walk_visitor(wide_.nodes.data(), visitor, leaf);
-        });
+        if constexpr (detail::has_enter_wide<NodeVisitor, TraversalNode, Scalar>::value) {
+            detail::with_kernels(isa_, [&](auto kernels) {
+                decltype(kernels)::walk_visitor(wide_.nodes.data(), visitor, leaf);
+            });
+        } else {
+            // enter() is offered the boxes as the scene has them, out of the layout's frame.
+            struct Unframed {
+                NodeVisitor& visitor;
+                const detail::Frame<Scalar>& frame;
+                bool enter(const Aabb<Scalar>& box, Scalar& key) { return visitor.enter(frame.from(box), key); }
+                Scalar cutoff() const { return visitor.cutoff(); }
+            } unframed{visitor, frame_};
+            detail::with_kernels(isa_, [&](auto kernels) {
+                decltype(kernels)::walk_visitor(wide_.nodes.data(), unframed, leaf);
+            });
+        }
     }
 
     /// Walks the primitives whose boxes `ray` reaches, the children of each traversal node in
@@ -216,8 +236,10 @@ public:
             }
         } leaf{storage_, visitor, ray};
         detail::NoCounters counters;
+        const Ray<Scalar> framed = in_frame(ray);
+        if (!is_valid(framed)) return;
         detail::with_kernels(isa_, [&](auto kernels) {
-            decltype(kernels)::template walk_ray<detail::Order::keys>(wide_.nodes.data(), ray, leaf, counters);
+            decltype(kernels)::template walk_ray<detail::Order::keys>(wide_.nodes.data(), framed, leaf, counters);
         });
     }
 
@@ -241,8 +263,10 @@ public:
                       "primitive");
         if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
+            const Ray<Scalar> framed = in_frame(ray);
+            if (!is_valid(framed)) return std::nullopt;
             return detail::with_kernels(isa_, [&](auto kernels) {
-                return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), ray, counters);
+                return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), framed, counters);
             });
         } else {
             return intersect_primitives<false>(ray, counters);
@@ -257,8 +281,10 @@ public:
                       "primitive");
         if (!is_valid(ray) || wide_.nodes.empty()) return false;
         if constexpr (packed) {
+            const Ray<Scalar> framed = in_frame(ray);
+            if (!is_valid(framed)) return false;
             return detail::with_kernels(isa_, [&](auto kernels) {
-                return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), ray, counters);
+                return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), framed, counters);
             });
         } else {
             return intersect_primitives<true>(ray, counters).has_value();
@@ -287,14 +313,15 @@ public:
                 });
             }
         } leaf{storage_, region, f};
-        detail::with_kernels(isa_, [&](auto kernels) { decltype(kernels)::walk_region(wide_.nodes.data(), region, leaf); });
+        const Aabb<Scalar> framed = frame_.identity() ? region : frame_.to_outward(region);
+        detail::with_kernels(isa_, [&](auto kernels) { decltype(kernels)::walk_region(wide_.nodes.data(), framed, leaf); });
     }
 
     /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) of the binary tree,
     /// and the memory the tree holds.
     Stats stats() const {
         const std::vector<Node>* binary = binary_.made();
-        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_);
+        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_, frame_);
         Stats s = compute_stats(binary ? *binary : made, options_);
         s.traversal_node_count = wide_.nodes.size();
         s.traversal_width = std::size_t(Width);
@@ -304,6 +331,9 @@ public:
 
 private:
     using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
+
+    /// `ray` in the layout's frame (the same ray for scenes of ordinary size).
+    Ray<Scalar> in_frame(const Ray<Scalar>& ray) const { return frame_.identity() ? ray : frame_.to(ray); }
 
     /// closest_hit / any_hit for primitives other than packed triangles: their own intersect,
     /// with the ray prepared once (WatertightRay) when the primitive accepts it.
@@ -328,8 +358,11 @@ private:
                 return stop;
             }
         } leaf{storage_, Prepared(ray), std::nullopt};
+        const Ray<Scalar> framed = in_frame(ray);
+        if (!is_valid(framed)) return std::nullopt;
         detail::with_kernels(isa_, [&](auto kernels) {
-            decltype(kernels)::template walk_ray<Any ? detail::Order::lanes : detail::Order::octant>(wide_.nodes.data(), ray, leaf, counters);
+            decltype(kernels)::template walk_ray<Any ? detail::Order::lanes : detail::Order::octant>(wide_.nodes.data(), framed, leaf,
+                                                                                                     counters);
         });
         return leaf.best;
     }
@@ -358,9 +391,12 @@ private:
                 executor = &sequential;
         }
         detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
+        Aabb<Scalar> scene;
+        std::mutex scene_merge;
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
         detail::for_each_chunk(*executor, primitives.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
+            Aabb<Scalar> chunk;
             for (std::size_t i = begin; i < end; ++i) {
                 const Aabb<Scalar> box = primitives[i].bounds();
                 const Vec3<Scalar> centroid = primitives[i].centroid();
@@ -369,15 +405,35 @@ private:
                 if (box.empty())
                     throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
                 refs[i] = {box, centroid, std::uint32_t(i)};
+                chunk.extend(box);
             }
+            const std::lock_guard<std::mutex> lock(scene_merge);
+            scene.extend(chunk);
         });
+        // A scene of tiny or huge coordinates is built and stored in its frame (frame.hpp).
+        const detail::Frame<Scalar> frame(scene);
+        if (!frame.identity())
+            detail::for_each_chunk(*executor, refs.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) {
+                    refs[i].bounds = frame.to_outward(refs[i].bounds);
+                    // A triangle's centroid is taken in the frame: p / 3 rounds differently for
+                    // subnormal coordinates, and the tree would not be the unit-scale one.
+                    if constexpr (packed) {
+                        const Primitive& t = primitives[i];
+                        refs[i].centroid = Primitive{frame.to(t.p0), frame.to(t.p1), frame.to(t.p2)}.centroid();
+                    } else {
+                        refs[i].centroid = frame.to(refs[i].centroid);
+                    }
+                }
+            });
         detail::WideTree<Scalar, Width> wide;
         Storage storage;
-        const std::vector<Node> binary = build_valid(primitives, refs, *executor, policy, wide, storage);
+        build_valid(primitives, refs, *executor, policy, frame, wide, storage);
         // Commit: moves of vectors and copies of plain values.
         wide_ = std::move(wide);
         storage_ = std::move(storage);
-        bounds_ = binary.empty() ? Aabb<Scalar>{} : binary[0].bounds;
+        frame_ = frame;
+        bounds_ = scene;
         isa_ = isa;
         binary_.reset();
     }
@@ -391,17 +447,17 @@ private:
     /// Primitives a leaf tests at once, for the SAH: a triangle pack holds 4.
     static constexpr std::size_t leaf_block = packed ? std::size_t(TrianglePack<Scalar>::lanes) : 1;
 
-    /// build() after validation (refs hold every primitive's bounds, in input order), into
-    /// `wide` and `storage`; returns the binary tree.
-    std::vector<Node> build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
-                                  Executor& executor, const SplitPolicy& policy, detail::WideTree<Scalar, Width>& wide,
-                                  Storage& storage) const {
+    /// build() after validation (refs hold every primitive's bounds in `frame`, in input
+    /// order), into `wide` and `storage`.
+    void build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
+                     Executor& executor, const SplitPolicy& policy, const detail::Frame<Scalar>& frame,
+                     detail::WideTree<Scalar, Width>& wide, Storage& storage) const {
         std::vector<Node> binary =
             detail::Builder<Scalar, SplitPolicy, MaxLeafTriangles>::build(refs, options_, policy, executor, leaf_block);
-        if constexpr (!is_trusted_policy_v<SplitPolicy>) check_policy_output(primitives, refs, binary);
+        if constexpr (!is_trusted_policy_v<SplitPolicy>) check_policy_output(primitives, refs, frame, binary);
         if constexpr (packed) {
             std::vector<std::uint32_t> first_pack;
-            storage.build(primitives, refs, binary, executor, first_pack);
+            storage.build(primitives, refs, binary, executor, frame, first_pack);
             std::vector<Primitive>().swap(primitives);  // the packs are the only copy
             detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return first_pack[n]; });
@@ -410,7 +466,6 @@ private:
                              [&](std::uint32_t n) { return binary[n].index; });
             storage.build(primitives, refs, executor);
         }
-        return binary;
     }
 
     /// After a policy that is not the library's own: the references must still name every input
@@ -418,7 +473,8 @@ private:
     /// the children's boxes (inner nodes), whatever the policy did to the references' boxes or
     /// handed back as the children's.
     static void check_policy_output(const std::vector<Primitive>& primitives,
-                                    const detail::HugePageVector<PrimitiveRef<Scalar>>& refs, std::vector<Node>& binary) {
+                                    const detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
+                                    const detail::Frame<Scalar>& frame, std::vector<Node>& binary) {
         std::vector<bool> seen(primitives.size(), false);
         for (const auto& ref : refs) {
             if (ref.index >= primitives.size() || seen[ref.index])
@@ -431,7 +487,8 @@ private:
             Node& node = binary[n];
             Aabb<Scalar> box;
             if (node.is_leaf()) {
-                for (std::uint32_t i = node.index; i < node.index + node.count; ++i) box.extend(primitives[refs[i].index].bounds());
+                for (std::uint32_t i = node.index; i < node.index + node.count; ++i)
+                    box.extend(frame.to_outward(primitives[refs[i].index].bounds()));
             } else {
                 box = merge(binary[node.index].bounds, binary[node.index + 1].bounds);
             }
@@ -443,6 +500,7 @@ private:
     Storage storage_;
     Aabb<Scalar> bounds_{};
     detail::BinaryViewCache<Scalar> binary_;
+    detail::Frame<Scalar> frame_;
     BuildOptions options_;
     Isa isa_ = resolve_isa(Isa::automatic);
 };

@@ -3,7 +3,10 @@
 /// The watertight ray/triangle test of Woop, Benthin and Wald (JCGT 2013), prepared once per
 /// ray and then applied to many triangles.
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -23,10 +26,21 @@ struct WatertightRay {
     int kx = 0, ky = 1, kz = 2;
     T shear_x = 0, shear_y = 0, shear_z = 1;
     T tmin = 0, tmax = 0;
-    T origin_x = 0, origin_y = 0, origin_z = 0;  ///< origin[kx], origin[ky], origin[kz]
+    T origin_x = 0, origin_y = 0, origin_z = 0;  ///< origin[kx], origin[ky], origin[kz], times `scale`
+    /// A power of two that the origin, the direction and every vertex are multiplied by before
+    /// the test (t is unchanged): 1 for directions of ordinary length; for a direction whose
+    /// largest component lies outside [2^-e, 2^e] (e = 32 for float, 256 for double), the
+    /// factor that brings it just inside, so
+    /// that a ray and triangle scaled down to subnormal coordinates (or up near the maximum)
+    /// are tested where every rounding is relative: the answer is then the one of the same ray
+    /// and triangle at unit scale, bit for bit (power-of-two scaling commutes with rounding
+    /// when nothing overflows or underflows).
+    T scale = 1;
 
-    explicit WatertightRay(const Ray<T>& ray) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
-        const Vec3<T>& d = ray.direction;
+    /// `rescale` = false keeps scale at 1 (the tree scales its rays and packs itself).
+    explicit WatertightRay(const Ray<T>& ray, bool rescale = true) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
+        if (rescale) scale = scale_for(ray.direction);
+        const Vec3<T> d = ray.direction * scale;
         const T ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
         kz = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
         // Selects, not glm's operator[] (a switch): the axis of an incoherent ray is a coin toss.
@@ -39,7 +53,21 @@ struct WatertightRay {
         shear_x = component(d, kx) / dz;
         shear_y = component(d, ky) / dz;
         shear_z = T(1) / dz;
-        origin_x = component(ray.origin, kx), origin_y = component(ray.origin, ky), origin_z = component(ray.origin, kz);
+        origin_x = component(ray.origin, kx) * scale, origin_y = component(ray.origin, ky) * scale;
+        origin_z = component(ray.origin, kz) * scale;
+    }
+
+    /// The power of two that brings the largest component of `direction` into [2^-e, 2^e] (to an
+    /// end of it), or 1 when it is inside already (or zero, or not finite). The factor itself
+    /// stays representable: at most 2^117 for float, 2^818 for double (from the smallest
+    /// subnormal).
+    static T scale_for(const Vec3<T>& direction) {
+        const T largest = std::max({std::abs(direction.x), std::abs(direction.y), std::abs(direction.z)});
+        constexpr int e = std::numeric_limits<T>::max_exponent / 4;  // float 32, double 256
+        const T low = std::ldexp(T(1), -e), high = std::ldexp(T(1), e);
+        if (!(largest < low || largest > high) || !std::isfinite(largest)) return T(1);
+        const int exponent = std::ilogb(largest);
+        return std::ldexp(T(1), largest < low ? -e - exponent : e - exponent);
     }
 
     /// True when cross(p1 - p0, p2 - p0) is zero. Exact for float vertices (differences and
@@ -47,9 +75,17 @@ struct WatertightRay {
     /// double vertices exact when the coordinates need at most 26 significant bits.
     static bool is_degenerate(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) {
         using W = double;
-        const W e1x = W(p1.x) - W(p0.x), e1y = W(p1.y) - W(p0.y), e1z = W(p1.z) - W(p0.z);
-        const W e2x = W(p2.x) - W(p0.x), e2y = W(p2.y) - W(p0.y), e2z = W(p2.z) - W(p0.z);
-        return e1y * e2z == e1z * e2y && e1z * e2x == e1x * e2z && e1x * e2y == e1y * e2x;
+        W e[6] = {W(p1.x) - W(p0.x), W(p1.y) - W(p0.y), W(p1.z) - W(p0.z),
+                  W(p2.x) - W(p0.x), W(p2.y) - W(p0.y), W(p2.z) - W(p0.z)};
+        // Scaled by a power of two to unit size first: the products of subnormal differences
+        // (a subnormal double scene) would underflow to zero and call every triangle degenerate.
+        W largest = 0;
+        for (const W x : e) largest = std::max(largest, std::abs(x));
+        if (!(largest > 0)) return true;
+        const W scale = std::ldexp(W(1), -std::ilogb(largest));
+        for (W& x : e) x *= scale;
+        return opaque(e[1] * e[5]) == opaque(e[2] * e[4]) && opaque(e[2] * e[3]) == opaque(e[0] * e[5]) &&
+               opaque(e[0] * e[4]) == opaque(e[1] * e[3]);
     }
 
     /// a * b - c * d in double with each product rounded on its own (opaque: never fused into a
@@ -73,13 +109,16 @@ struct WatertightRay {
         using W = double;  // wide type; for T = double it is T itself
         // Indexed loads straight from the vertices: a Vec3 temporary indexed by kx spilled to
         // the stack, and glm's operator[] branches. Same operations, same values.
-        const T akz = component(p0, kz) - origin_z, bkz = component(p1, kz) - origin_z, ckz = component(p2, kz) - origin_z;
-        const T ax = (component(p0, kx) - origin_x) - opaque(shear_x * akz);
-        const T ay = (component(p0, ky) - origin_y) - opaque(shear_y * akz);
-        const T bx = (component(p1, kx) - origin_x) - opaque(shear_x * bkz);
-        const T by = (component(p1, ky) - origin_y) - opaque(shear_y * bkz);
-        const T cx = (component(p2, kx) - origin_x) - opaque(shear_x * ckz);
-        const T cy = (component(p2, ky) - origin_y) - opaque(shear_y * ckz);
+        // Scaled before the subtraction: p * scale - o * scale is (p - o) * scale where both are
+        // exact, and does not overflow where p - o would.
+        const auto at = [this](const Vec3<T>& p, int k) { return opaque(component(p, k) * scale); };
+        const T akz = at(p0, kz) - origin_z, bkz = at(p1, kz) - origin_z, ckz = at(p2, kz) - origin_z;
+        const T ax = (at(p0, kx) - origin_x) - opaque(shear_x * akz);
+        const T ay = (at(p0, ky) - origin_y) - opaque(shear_y * akz);
+        const T bx = (at(p1, kx) - origin_x) - opaque(shear_x * bkz);
+        const T by = (at(p1, ky) - origin_y) - opaque(shear_y * bkz);
+        const T cx = (at(p2, kx) - origin_x) - opaque(shear_x * ckz);
+        const T cy = (at(p2, ky) - origin_y) - opaque(shear_y * ckz);
         const W u = edge_function(cx, by, cy, bx);
         const W v = edge_function(ax, cy, ay, cx);
         const W w = edge_function(bx, ay, by, ax);

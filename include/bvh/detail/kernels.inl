@@ -107,7 +107,8 @@ struct PackRay {
     std::size_t offset_x, offset_y, offset_z;  ///< byte offsets of axes kx, ky, kz in a vertex's lanes
     WatertightRay<T> scalar;                   ///< the same ray, for the per-lane tail
 
-    explicit PackRay(const Ray<T>& ray) : scalar(ray) {
+    /// The tree scales the ray and its packs to the scene's frame itself (no rescale here).
+    explicit PackRay(const Ray<T>& ray) : scalar(ray, false) {
         origin_x = splat_as<T, 4>(scalar.origin_x), origin_y = splat_as<T, 4>(scalar.origin_y);
         origin_z = splat_as<T, 4>(scalar.origin_z);
         shear_x = splat_as<T, 4>(scalar.shear_x), shear_y = splat_as<T, 4>(scalar.shear_y);

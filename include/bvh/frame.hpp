@@ -1,0 +1,84 @@
+#pragma once
+/// \file frame.hpp
+/// The power-of-two frame of a tree's traversal layout. A scene whose coordinates are all tiny
+/// (subnormal floats, say) or huge is stored scaled to unit size, and each ray is scaled alike
+/// when a query starts, so that every rounding of the box and triangle tests happens where it
+/// is relative to the values: the answers are then those of the same scene at unit scale, bit
+/// for bit. t, u and v do not change under the scaling (origin and direction scale together).
+/// The tree is built in the frame too (the SAH of subnormal boxes would overflow), so it is the
+/// same tree at every scale. Scenes of ordinary size are stored as they are; queries pay one
+/// branch.
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+#include "bvh/aabb.hpp"
+#include "bvh/ray.hpp"
+
+namespace bvh::detail {
+
+template <class T>
+class Frame {
+public:
+    /// The identity.
+    Frame() = default;
+
+    /// Magnitudes within [2^-e, 2^e], e a quarter of the exponent range (float: 2^+-32,
+    /// double: 2^+-256), are ordinary: scaled by a power of two anywhere in that window, the
+    /// arithmetic of the tests neither overflows nor leaves the normal range.
+    static T ordinary_low() { return std::ldexp(T(1), -std::numeric_limits<T>::max_exponent / 4); }
+    static T ordinary_high() { return std::ldexp(T(1), std::numeric_limits<T>::max_exponent / 4); }
+
+    /// The frame for a scene whose box is `bounds`: the identity when its largest |coordinate|
+    /// is ordinary (or the scene is one point at the origin), else the power of two that brings
+    /// it into [1, 2).
+    explicit Frame(const Aabb<T>& bounds) {
+        const T largest = std::max({std::abs(bounds.min.x), std::abs(bounds.min.y), std::abs(bounds.min.z),
+                                    std::abs(bounds.max.x), std::abs(bounds.max.y), std::abs(bounds.max.z)});
+        if (!(largest < ordinary_low() || largest > ordinary_high()) || !std::isfinite(largest)) return;
+        exponent_ = -std::ilogb(largest);
+        // In two factors: 2^149 (for a scene of the smallest subnormals) is not a float; its
+        // halves are.
+        up_[0] = std::ldexp(T(1), exponent_ / 2), up_[1] = std::ldexp(T(1), exponent_ - exponent_ / 2);
+        down_[0] = T(1) / up_[0], down_[1] = T(1) / up_[1];
+    }
+
+    bool identity() const { return exponent_ == 0; }
+    int exponent() const { return exponent_; }
+
+    /// Into the frame (exact unless a value underflows on the way down: huge scenes only).
+    T to(T x) const { return x * up_[0] * up_[1]; }
+    Vec3<T> to(const Vec3<T>& v) const { return v * up_[0] * up_[1]; }
+    /// Back out of it (exact for values that came in through to()).
+    T from(T x) const { return x * down_[0] * down_[1]; }
+    Vec3<T> from(const Vec3<T>& v) const { return v * down_[0] * down_[1]; }
+    Aabb<T> from(const Aabb<T>& box) const { return {from(box.min), from(box.max)}; }
+
+    /// A box into the frame, rounded outwards where the scaling is inexact, so that it still
+    /// contains everything the scaled original contains.
+    Aabb<T> to_outward(const Aabb<T>& box) const {
+        Aabb<T> out{to(box.min), to(box.max)};
+        if (exponent_ >= 0) return out;  // scaling up is exact
+        for (int axis = 0; axis < 3; ++axis) {
+            T& lo = axis == 0 ? out.min.x : axis == 1 ? out.min.y : out.min.z;
+            T& hi = axis == 0 ? out.max.x : axis == 1 ? out.max.y : out.max.z;
+            if (from(lo) > (axis == 0 ? box.min.x : axis == 1 ? box.min.y : box.min.z))
+                lo = std::nextafter(lo, -std::numeric_limits<T>::infinity());
+            if (from(hi) < (axis == 0 ? box.max.x : axis == 1 ? box.max.y : box.max.z))
+                hi = std::nextafter(hi, std::numeric_limits<T>::infinity());
+        }
+        return out;
+    }
+
+    /// The ray in the frame: origin and direction scaled, t unchanged. A ray whose origin is so
+    /// far from a tiny scene that it overflows in the frame comes out invalid (it hits nothing).
+    Ray<T> to(const Ray<T>& ray) const { return {to(ray.origin), to(ray.direction), ray.tmin, ray.tmax}; }
+
+private:
+    int exponent_ = 0;
+    T up_[2] = {1, 1}, down_[2] = {1, 1};
+};
+
+}  // namespace bvh::detail
