@@ -91,6 +91,9 @@ struct has_enter_wide<V, Node, T,
 #pragma GCC pop_options
 #endif
 #endif
+// Checked here, outside the AVX2 functions: the layouts must be the ones those functions use.
+static_assert(alignof(bvh::detail::avx2::NodeRay<float, 8>) == 32 && alignof(bvh::detail::avx2::PackRay<float>) == 32,
+              "AVX2 kernel types must keep their 32-byte alignment in baseline code");
 #endif
 
 namespace bvh::detail {

@@ -83,10 +83,17 @@ template <class T, int W>
 struct NodeRegion {
     using V = vec<T, W>;
     V min_x, min_y, min_z, max_x, max_y, max_z;
+    /// The region is clamped to finite values: an unused lane's box is [+inf, -inf], which an
+    /// infinite region would overlap (and its index 0, the root, would be entered again). Every
+    /// used box is finite, so the clamp changes no answer.
     explicit NodeRegion(const Aabb<T>& region)
-        : min_x(splat_as<T, W>(region.min.x)), min_y(splat_as<T, W>(region.min.y)),
-          min_z(splat_as<T, W>(region.min.z)), max_x(splat_as<T, W>(region.max.x)),
-          max_y(splat_as<T, W>(region.max.y)), max_z(splat_as<T, W>(region.max.z)) {}
+        : min_x(splat_as<T, W>(finite(region.min.x))), min_y(splat_as<T, W>(finite(region.min.y))),
+          min_z(splat_as<T, W>(finite(region.min.z))), max_x(splat_as<T, W>(finite(region.max.x))),
+          max_y(splat_as<T, W>(finite(region.max.y))), max_z(splat_as<T, W>(finite(region.max.z))) {}
+    static T finite(T x) {
+        constexpr T largest = std::numeric_limits<T>::max();
+        return x > largest ? largest : x < -largest ? -largest : x;  // NaN stays NaN: overlaps nothing
+    }
     BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node) const {
         const auto m = cmp_le(load_as<T, W>(node.lo_x), max_x) & cmp_le(min_x, load_as<T, W>(node.hi_x)) &
                        cmp_le(load_as<T, W>(node.lo_y), max_y) & cmp_le(min_y, load_as<T, W>(node.hi_y)) &

@@ -207,11 +207,14 @@ BVH_ALWAYS_INLINE vec<double, 4> to_double(vec<float, 4> a) {
     return {{_mm_cvtps_pd(a.v)}, {_mm_cvtps_pd(_mm_movehl_ps(a.v, a.v))}};
 }
 #else  // AVX2
+// alignas spelled out: g++ gives __m256 an alignment of 16 where AVX is not enabled, so these
+// types (and every struct holding one) would otherwise have one layout in the baseline code
+// that instantiates them and another in the AVX2 functions that use them.
 template <>
-struct vec<float, 8> {
+struct alignas(32) vec<float, 8> {
     __m256 v;
 };
-struct mask_f8 {
+struct alignas(32) mask_f8 {
     __m256 v;
 };
 BVH_ALWAYS_INLINE vec<float, 8> load(const float* p, vec<float, 8>*) { return {_mm256_load_ps(p)}; }
@@ -232,10 +235,10 @@ BVH_ALWAYS_INLINE mask_f8 and_not(mask_f8 a, mask_f8 b) { return {_mm256_andnot_
 BVH_ALWAYS_INLINE unsigned bits(mask_f8 m) { return unsigned(_mm256_movemask_ps(m.v)); }
 
 template <>
-struct vec<double, 4> {
+struct alignas(32) vec<double, 4> {
     __m256d v;
 };
-struct mask_d4 {
+struct alignas(32) mask_d4 {
     __m256d v;
 };
 BVH_ALWAYS_INLINE vec<double, 4> load(const double* p, vec<double, 4>*) { return {_mm256_load_pd(p)}; }
