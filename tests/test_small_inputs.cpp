@@ -137,3 +137,38 @@ TEMPLATE_TEST_CASE("a primitive with a non-finite bound is rejected with its ind
     blobs[4321].high.z = 1;
     CHECK_NOTHROW(bvh::Bvh<Blob<T>>(blobs));
 }
+
+TEMPLATE_TEST_CASE("triangles collapsed to the origin, and to the smallest subnormal", "[small][coincident][subnormal]",
+                   float, double) {
+    // The whole scene one point at the origin: no scale to bring it to (the frame of a scene of
+    // zero extent once took the exponent of 0, INT_MIN, found by the OFF fuzzer).
+    using T = TestType;
+    const T tiny = std::numeric_limits<T>::denorm_min();
+    for (const T far : {T(0), tiny}) {
+        const std::vector<bvh::Triangle<T>> triangles(100, bvh::Triangle<T>{{0, 0, 0}, {far, 0, 0}, {0, far, 0}});
+        const bvh::Bvh<bvh::Triangle<T>> tree(triangles);
+        test::check_invariants(tree, triangles);
+        // Degenerate at the origin: no hit. The subnormal one is hit through its vertex (0, 0, 0),
+        // by a ray whose origin is 2^149 (float) scene sizes away: too far for the scene's frame.
+        const bvh::Ray<T> ray{{0, 0, -1}, {0, 0, 1}};
+        const auto hit = tree.closest_hit(ray);
+        REQUIRE(hit.has_value() == (far != 0));
+        CHECK(tree.any_hit(ray) == (far != 0));
+        if (hit) {
+            CHECK(hit->t == 1);
+            // Against the same triangle at unit size (Triangle::intersect alone has no frame: in
+            // double its products of subnormals underflow).
+            const auto reference = bvh::Triangle<T>{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}.intersect(ray);
+            REQUIRE(reference.has_value());
+            CHECK((hit->u == reference->u && hit->v == reference->v && hit->t == reference->t));
+        }
+        // Infinite regions: every box overlaps, and the walk must not enter an unused lane.
+        const T inf = std::numeric_limits<T>::infinity();
+        for (const bvh::Aabb<T>& region : {bvh::Aabb<T>{bvh::Vec3<T>(-1), bvh::Vec3<T>(1)},
+                                           bvh::Aabb<T>{bvh::Vec3<T>(-inf), bvh::Vec3<T>(inf)}}) {
+            std::size_t found = 0;
+            tree.query(region, [&](const auto&, std::uint32_t) { ++found; });
+            CHECK(found == triangles.size());
+        }
+    }
+}

@@ -37,7 +37,7 @@ public:
     explicit Frame(const Aabb<T>& bounds) {
         const T largest = std::max({std::abs(bounds.min.x), std::abs(bounds.min.y), std::abs(bounds.min.z),
                                     std::abs(bounds.max.x), std::abs(bounds.max.y), std::abs(bounds.max.z)});
-        if (!(largest < ordinary_low() || largest > ordinary_high()) || !std::isfinite(largest)) return;
+        if (!(largest > 0) || !(largest < ordinary_low() || largest > ordinary_high()) || !std::isfinite(largest)) return;
         exponent_ = -std::ilogb(largest);
         // In two factors: 2^149 (for a scene of the smallest subnormals) is not a float; its
         // halves are.
@@ -72,11 +72,57 @@ public:
         return out;
     }
 
-    /// The ray in the frame: origin and direction scaled, t unchanged. A ray whose origin is so
-    /// far from a tiny scene that it overflows in the frame comes out invalid (it hits nothing).
-    Ray<T> to(const Ray<T>& ray) const { return {to(ray.origin), to(ray.direction), ray.tmin, ray.tmax}; }
+    /// A ray in the frame, and how its t maps back to the caller's: t = offset + t_frame * 2^shift.
+    /// offset = 0 and shift = 0 (t unchanged, the ray scaled exactly) unless scaling overflowed.
+    struct FramedRay {
+        Ray<T> ray;
+        long double offset = 0;
+        int shift = 0;
+        bool exact() const { return offset == 0 && shift == 0; }
+        T to_caller(T t) const { return exact() ? t : T(offset + std::ldexp(static_cast<long double>(t), shift)); }
+        T to_frame(T t) const { return exact() ? t : T(std::ldexp(static_cast<long double>(t) - offset, -shift)); }
+    };
+
+    /// The ray in the frame: origin and direction scaled alike, t unchanged. A ray that would
+    /// overflow there (a direction of ordinary length, or an origin far off, against a scene of
+    /// subnormals) is first moved along itself to where it enters the scene's box `scene`, and
+    /// its direction scaled to unit size: the move is exact for axis-parallel rays, and rounds
+    /// by one unit of |origin| otherwise. A ray that misses the box comes out invalid.
+    FramedRay to(const Ray<T>& ray, const Aabb<T>& scene) const {
+        FramedRay framed{{to(ray.origin), to(ray.direction), ray.tmin, ray.tmax}};
+        if (identity() || (is_finite(framed.ray.origin) && is_finite(framed.ray.direction))) return framed;
+        using L = long double;
+        const T largest = std::max({std::abs(ray.direction.x), std::abs(ray.direction.y), std::abs(ray.direction.z)});
+        if (!(largest > 0) || !std::isfinite(largest)) return framed;  // invalid already
+        L enter = -std::numeric_limits<L>::infinity(), leave = std::numeric_limits<L>::infinity();
+        for (int axis = 0; axis < 3; ++axis) {
+            const L o = ray.origin[axis], d = ray.direction[axis], lo = scene.min[axis], hi = scene.max[axis];
+            if (d == 0) {
+                if (o < lo || o > hi) return invalid(framed);
+                continue;
+            }
+            const L t0 = (lo - o) / d, t1 = (hi - o) / d;
+            enter = std::max(enter, std::min(t0, t1));
+            leave = std::min(leave, std::max(t0, t1));
+        }
+        if (!(enter <= leave) || leave < ray.tmin || enter > ray.tmax) return invalid(framed);
+        framed.offset = is_finite(framed.ray.origin) ? 0 : enter;
+        Vec3<T> moved;
+        for (int axis = 0; axis < 3; ++axis)
+            moved[axis] = T(L(ray.origin[axis]) + framed.offset * L(ray.direction[axis]));
+        const int direction_exponent = -std::ilogb(largest);
+        framed.shift = direction_exponent - exponent_;
+        framed.ray = {to(moved), ray.direction * std::ldexp(T(1), direction_exponent), framed.to_frame(ray.tmin),
+                      framed.to_frame(ray.tmax)};
+        return framed;
+    }
 
 private:
+    static FramedRay invalid(FramedRay framed) {
+        framed.ray.tmin = framed.ray.tmax = 0;
+        return framed;
+    }
+
     int exponent_ = 0;
     T up_[2] = {1, 1}, down_[2] = {1, 1};
 };

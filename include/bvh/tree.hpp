@@ -226,20 +226,22 @@ public:
             const Storage& storage;
             Visitor& visitor;
             Ray<Scalar> ray;
+            const typename detail::Frame<Scalar>::FramedRay& framed;
             const void* address(std::uint32_t first) const { return storage.address(first); }
             bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
                 const bool stop = storage.for_each_in_leaf(first, count, [&](const auto& p, std::uint32_t id) {
                     return bool(visitor(p, id, ray));
                 });
-                tmax = ray.tmax;
+                tmax = framed.to_frame(ray.tmax);
                 return stop;
             }
-        } leaf{storage_, visitor, ray};
+        };
         detail::NoCounters counters;
-        const Ray<Scalar> framed = in_frame(ray);
-        if (!is_valid(framed)) return;
+        const auto framed = in_frame(ray);
+        if (!is_valid(framed.ray)) return;
+        Leaf leaf{storage_, visitor, ray, framed};
         detail::with_kernels(isa_, [&](auto kernels) {
-            decltype(kernels)::template walk_ray<detail::Order::keys>(wide_.nodes.data(), framed, leaf, counters);
+            decltype(kernels)::template walk_ray<detail::Order::keys>(wide_.nodes.data(), framed.ray, leaf, counters);
         });
     }
 
@@ -263,11 +265,13 @@ public:
                       "primitive");
         if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
-            const Ray<Scalar> framed = in_frame(ray);
-            if (!is_valid(framed)) return std::nullopt;
-            return detail::with_kernels(isa_, [&](auto kernels) {
-                return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), framed, counters);
+            const auto framed = in_frame(ray);
+            if (!is_valid(framed.ray)) return std::nullopt;
+            auto hit = detail::with_kernels(isa_, [&](auto kernels) {
+                return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), framed.ray, counters);
             });
+            if (hit && !framed.exact()) hit->t = framed.to_caller(hit->t);
+            return hit;
         } else {
             return intersect_primitives<false>(ray, counters);
         }
@@ -281,10 +285,10 @@ public:
                       "primitive");
         if (!is_valid(ray) || wide_.nodes.empty()) return false;
         if constexpr (packed) {
-            const Ray<Scalar> framed = in_frame(ray);
-            if (!is_valid(framed)) return false;
+            const auto framed = in_frame(ray);
+            if (!is_valid(framed.ray)) return false;
             return detail::with_kernels(isa_, [&](auto kernels) {
-                return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), framed, counters);
+                return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), framed.ray, counters);
             });
         } else {
             return intersect_primitives<true>(ray, counters).has_value();
@@ -333,7 +337,9 @@ private:
     using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
 
     /// `ray` in the layout's frame (the same ray for scenes of ordinary size).
-    Ray<Scalar> in_frame(const Ray<Scalar>& ray) const { return frame_.identity() ? ray : frame_.to(ray); }
+    typename detail::Frame<Scalar>::FramedRay in_frame(const Ray<Scalar>& ray) const {
+        return frame_.identity() ? typename detail::Frame<Scalar>::FramedRay{ray} : frame_.to(ray, bounds_);
+    }
 
     /// closest_hit / any_hit for primitives other than packed triangles: their own intersect,
     /// with the ray prepared once (WatertightRay) when the primitive accepts it.
@@ -343,6 +349,7 @@ private:
         struct Leaf {
             const Storage& storage;
             Prepared prepared;
+            const typename detail::Frame<Scalar>::FramedRay& framed;
             std::optional<Hit<Scalar>> best;
             const void* address(std::uint32_t first) const { return storage.address(first); }
             bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
@@ -354,15 +361,16 @@ private:
                     prepared.tmax = hit->t;
                     return Any;
                 });
-                if (best) tmax = best->t;
+                if (best) tmax = framed.to_frame(best->t);
                 return stop;
             }
-        } leaf{storage_, Prepared(ray), std::nullopt};
-        const Ray<Scalar> framed = in_frame(ray);
-        if (!is_valid(framed)) return std::nullopt;
+        };
+        const auto framed = in_frame(ray);
+        if (!is_valid(framed.ray)) return std::nullopt;
+        Leaf leaf{storage_, Prepared(ray), framed, std::nullopt};
         detail::with_kernels(isa_, [&](auto kernels) {
-            decltype(kernels)::template walk_ray<Any ? detail::Order::lanes : detail::Order::octant>(wide_.nodes.data(), framed, leaf,
-                                                                                                     counters);
+            decltype(kernels)::template walk_ray<Any ? detail::Order::lanes : detail::Order::octant>(
+                wide_.nodes.data(), framed.ray, leaf, counters);
         });
         return leaf.best;
     }

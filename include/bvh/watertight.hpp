@@ -65,7 +65,7 @@ struct WatertightRay {
         const T largest = std::max({std::abs(direction.x), std::abs(direction.y), std::abs(direction.z)});
         constexpr int e = std::numeric_limits<T>::max_exponent / 4;  // float 32, double 256
         const T low = std::ldexp(T(1), -e), high = std::ldexp(T(1), e);
-        if (!(largest < low || largest > high) || !std::isfinite(largest)) return T(1);
+        if (!(largest > 0) || !(largest < low || largest > high) || !std::isfinite(largest)) return T(1);
         const int exponent = std::ilogb(largest);
         return std::ldexp(T(1), largest < low ? -e - exponent : e - exponent);
     }
