@@ -2,6 +2,7 @@
 #   make run    build and render the bundled default scene, print stats and timings
 #   make test   build and run the unit suite (Release)
 #   make bench  run the quick benchmark and write bench/results/ (BENCH=full: the whole matrix, ~1 h)
+#   make fuzz   fuzz the OFF reader and the queries on what it reads (clang, ASan+UBSan), FUZZ_SECONDS
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
@@ -9,8 +10,10 @@ BENCH ?= quick
 BENCH_ARGS ?=
 PACKAGES = cmake g++ make libglm-dev catch2 libbenchmark-dev
 BENCH_PACKAGES = libembree-dev python3-matplotlib
+FUZZ_PACKAGES = clang libclang-rt-dev
+FUZZ_SECONDS ?= 120
 
-.PHONY: run test bench deps bench-deps configure clean
+.PHONY: run test bench fuzz deps bench-deps configure clean
 
 deps:
 	@PACKAGES="$(PACKAGES)" ./scripts/install-deps.sh
@@ -30,8 +33,17 @@ run: deps configure
 	./scripts/run-default-scene.sh $(BUILD)
 
 bench: bench-deps configure
-	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_trace_probe
+	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_trace_probe bvh_trace_probe_baseline
 	./bench/run.sh $(BUILD) $(if $(filter full,$(BENCH)),--full) $(BENCH_ARGS)
 
+# New inputs go to $(BUILD)-fuzz/corpus; the seeds in tests/fuzz/corpus are only read.
+fuzz:
+	@PACKAGES="$(PACKAGES) $(FUZZ_PACKAGES)" ./scripts/install-deps.sh
+	CXX=clang++ cmake -S . -B $(BUILD)-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DBVH_BUILD_FUZZ=ON \
+	    -DBVH_BUILD_TESTS=OFF -DBVH_BUILD_EXAMPLES=OFF -DBVH_BUILD_BENCH=OFF $(CMAKE_FLAGS)
+	cmake --build $(BUILD)-fuzz -j $(JOBS) --target bvh_off_fuzz
+	mkdir -p $(BUILD)-fuzz/corpus
+	$(BUILD)-fuzz/bvh_off_fuzz $(BUILD)-fuzz/corpus tests/fuzz/corpus -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1
+
 clean:
-	rm -rf $(BUILD)
+	rm -rf $(BUILD) $(BUILD)-fuzz

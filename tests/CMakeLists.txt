@@ -10,8 +10,13 @@ endif()
 include(Catch)
 
 # Every tests/test_*.cpp joins one executable; catch_discover_tests registers each case.
-file(GLOB BVH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
-add_executable(bvh_tests ${BVH_TEST_SOURCES} catch_main.cpp)
+# BVH_TEST_SOURCES picks a subset (the thread-sanitizer run builds only the threaded tests).
+if(BVH_TEST_SOURCES)
+    list(TRANSFORM BVH_TEST_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/ OUTPUT_VARIABLE BVH_TEST_FILES)
+else()
+    file(GLOB BVH_TEST_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
+endif()
+add_executable(bvh_tests ${BVH_TEST_FILES} catch_main.cpp)
 target_link_libraries(bvh_tests PRIVATE bvh::bvh bvh_support)
 if(BVH_CATCH_VERSION EQUAL 3)
     target_link_libraries(bvh_tests PRIVATE Catch2::Catch2WithMain)

@@ -12,6 +12,7 @@
 #include "bvh_support/robust_scenes.hpp"
 #include "bvh_support/scenes.hpp"
 #include "catch.hpp"
+#include "test_support.hpp"
 
 TEMPLATE_TEST_CASE("queries from four threads at once answer exactly as from one", "[queries][threads]", float,
                    double) {
@@ -59,4 +60,40 @@ TEMPLATE_TEST_CASE("queries from four threads at once answer exactly as from one
     INFO(rays.size() << " rays and " << boxes.size() << " boxes on 4 threads, " << hits << " hits");
     CHECK(hits > 0);
     CHECK(differences == 0);
+}
+
+TEMPLATE_TEST_CASE("builds on 1 to 16 threads give the one-thread tree", "[build][threads]", float, double) {
+    using T = TestType;
+    const auto triangles = bvh_support::random_soup<T>(20000, 12, 1.0, 0.03);
+    bvh::BuildOptions options;
+    options.threads = 1;
+    const bvh::Bvh<bvh::Triangle<T>> reference(triangles, options);
+    for (const std::size_t threads : {2, 3, 4, 7, 16}) {
+        options.threads = threads;
+        options.parallel_threshold = 64;  // small, so that every worker gets subtrees
+        const bvh::Bvh<bvh::Triangle<T>> tree(triangles, options);
+        INFO(threads << " threads");
+        CHECK(test::same_tree(tree, reference));
+    }
+}
+
+TEMPLATE_TEST_CASE("the binary view asked for by many threads at once is made once", "[nodes][threads]", float, double) {
+    using T = TestType;
+    const auto triangles = bvh_support::random_soup<T>(5000, 13, 1.0, 0.03);
+    const bvh::Bvh<bvh::Triangle<T>> tree(triangles);
+    std::vector<const void*> seen(8);
+    std::vector<std::size_t> sizes(8);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < seen.size(); ++i)
+        threads.emplace_back([&, i] {
+            const auto& nodes = tree.nodes();
+            seen[i] = nodes.data();
+            sizes[i] = nodes.size();
+        });
+    for (auto& t : threads) t.join();
+    for (std::size_t i = 1; i < seen.size(); ++i) {
+        CHECK(seen[i] == seen[0]);
+        CHECK(sizes[i] == sizes[0]);
+    }
+    CHECK(sizes[0] == 2 * tree.stats().leaf_count - 1);
 }
