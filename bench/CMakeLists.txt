@@ -34,8 +34,15 @@ if(BVH_BENCH_NATIVE)
     target_compile_options(bvh_trace_probe PRIVATE -march=native)
 endif()
 
+# The same probe compiled with the project's flags alone (no -march): what a renderer built
+# for baseline x86-64 gets through the run-time ISA dispatch. run.sh runs both.
+add_executable(bvh_trace_probe_baseline trace_probe.cpp)
+target_link_libraries(bvh_trace_probe_baseline PRIVATE bvh_support)
+
 if(embree_FOUND)
     message(STATUS "bvh_bench: Embree ${embree_VERSION} found, measuring it beside our trees")
+    target_link_libraries(bvh_trace_probe_baseline PRIVATE embree)
+    target_compile_definitions(bvh_trace_probe_baseline PRIVATE BVH_HAVE_EMBREE=1)
     target_link_libraries(bvh_bench PRIVATE embree)
     target_compile_definitions(bvh_bench PRIVATE BVH_HAVE_EMBREE=1)
     target_link_libraries(bvh_trace_probe PRIVATE embree)

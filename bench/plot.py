@@ -12,6 +12,8 @@ import csv
 import json
 import math
 import os
+import re
+import statistics
 import sys
 
 import matplotlib
@@ -386,6 +388,49 @@ def num(v, digits=3):
     return f"{v:.{digits}g}"
 
 
+def flags_table(path):
+    """The default tree built with -march=native and without -m flags (bench/run.sh): medians
+    over the alternating rounds of bvh_trace_probe's Mrays/s and of its ratio to Embree."""
+    if not os.path.exists(path):
+        return []
+    runs = {}  # (scene, rays, flags) -> lists
+    kernels = {}
+    flags = scene = None
+    with open(path) as f:
+        for line in f:
+            m = re.match(r"== (\w+) (\S+) round", line)
+            if m:
+                flags, scene = m.group(1), m.group(2)
+                continue
+            m = re.search(r"\((?:default tree, )?(\w+) kernels\)", line)
+            if m and flags:
+                kernels[flags] = m.group(1)
+            m = re.match(r"\s+(primary closest|incoherent closest|shadow any)\s.*ours\s+([\d.]+) Mrays/s.*ratio ([\d.]+)", line)
+            if m and flags:
+                entry = runs.setdefault((scene, m.group(1), flags), {"mrays": [], "ratio": []})
+                entry["mrays"].append(float(m.group(2)))
+                entry["ratio"].append(float(m.group(3)))
+    if not runs:
+        return []
+    body = []
+    for scene in sorted({k[0] for k in runs}):
+        for rays in ["primary closest", "incoherent closest", "shadow any"]:
+            native, baseline = runs.get((scene, rays, "native")), runs.get((scene, rays, "baseline"))
+            if not native or not baseline:
+                continue
+            n, b = statistics.median(native["mrays"]), statistics.median(baseline["mrays"])
+            body.append([scene, rays, num(n), num(statistics.median(native["ratio"]), 2), num(b),
+                         num(statistics.median(baseline["ratio"]), 2), num(b / n, 3)])
+    rounds = max(len(v["mrays"]) for v in runs.values())
+    return ["## Compiler flags: -march=native against none (run-time dispatch)", "",
+            f"bvh_trace_probe (1 thread, 128 x 128 rays, Embree MEDIUM in the same process), built with "
+            f"-march=native ({kernels.get('native', '?')} kernels) and with the project's flags alone "
+            f"({kernels.get('baseline', '?')} kernels, chosen at run time); medians of {rounds} alternating "
+            f"processes.", "",
+            md_table(["scene", "rays", "native Mrays/s", "vs Embree", "baseline Mrays/s", "vs Embree",
+                      "baseline / native"], body), ""]
+
+
 def summary(path, rows, scaling, exponents, n_log_n_exponent, context, machine, all_threads):
     scenes = scenes_of(rows)
     lines = ["# bvh_bench results", ""]
@@ -440,6 +485,7 @@ def summary(path, rows, scaling, exponents, n_log_n_exponent, context, machine, 
                 line += [num(e.get(f"{q}_mrays_1t")), "1", "–"]
             body.append(line)
     lines += [md_table(head, body), ""]
+    lines += flags_table(os.path.join(os.path.dirname(path), "flags.txt"))
     lines += [f"## All cores ({all_threads} threads), default tree vs Embree medium", ""]
     head = (["scene", "build ms", "Embree ms", "rebuild ms"] + [f"{q} Mrays/s" for q in QUERIES] +
             ["vs Embree (primary/incoherent/shadow)"])
