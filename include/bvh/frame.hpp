@@ -76,11 +76,12 @@ public:
     /// offset = 0 and shift = 0 (t unchanged, the ray scaled exactly) unless scaling overflowed.
     struct FramedRay {
         Ray<T> ray;
+        bool moved = false;  ///< offset and shift apply (a flag, so ordinary queries test no long double)
         long double offset = 0;
         int shift = 0;
-        bool exact() const { return offset == 0 && shift == 0; }
-        T to_caller(T t) const { return exact() ? t : T(offset + std::ldexp(static_cast<long double>(t), shift)); }
-        T to_frame(T t) const { return exact() ? t : T(std::ldexp(static_cast<long double>(t) - offset, -shift)); }
+        bool exact() const { return !moved; }
+        T to_caller(T t) const { return moved ? T(offset + std::ldexp(static_cast<long double>(t), shift)) : t; }
+        T to_frame(T t) const { return moved ? T(std::ldexp(static_cast<long double>(t) - offset, -shift)) : t; }
     };
 
     /// The ray in the frame: origin and direction scaled alike, t unchanged. A ray that would
@@ -106,13 +107,14 @@ public:
             leave = std::min(leave, std::max(t0, t1));
         }
         if (!(enter <= leave) || leave < ray.tmin || enter > ray.tmax) return invalid(framed);
+        framed.moved = true;
         framed.offset = is_finite(framed.ray.origin) ? 0 : enter;
-        Vec3<T> moved;
+        Vec3<T> start;
         for (int axis = 0; axis < 3; ++axis)
-            moved[axis] = T(L(ray.origin[axis]) + framed.offset * L(ray.direction[axis]));
+            start[axis] = T(L(ray.origin[axis]) + framed.offset * L(ray.direction[axis]));
         const int direction_exponent = -std::ilogb(largest);
         framed.shift = direction_exponent - exponent_;
-        framed.ray = {to(moved), ray.direction * std::ldexp(T(1), direction_exponent), framed.to_frame(ray.tmin),
+        framed.ray = {to(start), ray.direction * std::ldexp(T(1), direction_exponent), framed.to_frame(ray.tmin),
                       framed.to_frame(ray.tmax)};
         return framed;
     }
