@@ -41,14 +41,14 @@ start=$(date +%s)
     --benchmark_out="$out/bench.json" --benchmark_out_format=json
 
 # The default tree compiled with -march=native and with no -m flags (dispatching to AVX2 at
-# run time), in alternating processes: flags.txt, a table in summary.md.
+# run time), in 8 alternating pairs of processes: flags.txt, a table in summary.md.
 probe=$build/bench/bvh_trace_probe
 : > "$out/flags.txt"
 if [ -x "$probe" ] && [ -x "${probe}_baseline" ]; then
     scenes_dir=${BVH_SCENES_DIR:-$here/../../shared/scenes}
     for scene in "$scenes_dir/stanford-bunny.off" "$scenes_dir/armadillo.off"; do
         [ -f "$scene" ] || scene=$here/../scenes/stanford-bunny.off
-        for round in 1 2 3; do
+        for round in 1 2 3 4 5 6 7 8; do
             for build_flags in native baseline; do
                 binary=$probe; [ $build_flags = baseline ] && binary=${probe}_baseline
                 echo "== $build_flags $(basename "$scene" .off) round $round" >> "$out/flags.txt"

@@ -39,9 +39,8 @@
 
 namespace bvh {
 
-/// Children per node of the traversal layout, by scalar type. 8 for both: on the bench's bunny
-/// (1 thread, AVX2), 8-wide nodes traced 6-20 % faster than 4-wide ones in float and 20-40 %
-/// faster in double, and the binary layout (2) was slowest (docs/performance.md).
+/// Children per node of the traversal layout, by scalar type: 8 for both, like Embree's BVH8
+/// (the bench compares 2, 4 and 8; docs/performance.md says how firm the choice is).
 template <class T>
 inline constexpr int default_width = 8;
 
