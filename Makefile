@@ -12,6 +12,7 @@ PACKAGES = cmake g++ make libglm-dev catch2 libbenchmark-dev
 BENCH_PACKAGES = libembree-dev python3-matplotlib
 FUZZ_PACKAGES = clang libclang-rt-dev
 FUZZ_SECONDS ?= 120
+FUZZ_ARGS ?=
 
 .PHONY: run test bench fuzz deps bench-deps configure clean
 
@@ -43,7 +44,7 @@ fuzz:
 	    -DBVH_BUILD_TESTS=OFF -DBVH_BUILD_EXAMPLES=OFF -DBVH_BUILD_BENCH=OFF $(CMAKE_FLAGS)
 	cmake --build $(BUILD)-fuzz -j $(JOBS) --target bvh_off_fuzz
 	mkdir -p $(BUILD)-fuzz/corpus
-	$(BUILD)-fuzz/bvh_off_fuzz $(BUILD)-fuzz/corpus tests/fuzz/corpus -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1
+	$(BUILD)-fuzz/bvh_off_fuzz $(BUILD)-fuzz/corpus tests/fuzz/corpus -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_ARGS)
 
 clean:
 	rm -rf $(BUILD) $(BUILD)-fuzz
