@@ -39,8 +39,9 @@
 
 namespace bvh {
 
-/// Children per node of the traversal layout, by scalar type: 8 for both, like Embree's BVH8
-/// (the bench compares 2, 4 and 8; docs/performance.md says how firm the choice is).
+/// Children per node of the traversal layout, by scalar type: 8 for both. Against 4-wide on
+/// the bunny (alternating processes, docs/performance.md) primary rays are a wash and
+/// incoherent and shadow rays trace 20-52 % faster in float, 3-13 % in double.
 template <class T>
 inline constexpr int default_width = 8;
 
