@@ -36,6 +36,9 @@ option(BVH_BUILD_EXAMPLES "Build the example programs" ${BVH_TOP_LEVEL})
 option(BVH_BUILD_BENCH "Build the benchmarks" ${BVH_TOP_LEVEL})
 option(BVH_WERROR "Treat warnings as errors" OFF)
 option(BVH_BUILD_FUZZ "Build the libFuzzer target tests/fuzz (clang only)" OFF)
+set(BVH_TEST_MATRIX "full" CACHE STRING
+    "Template suites over 'full' (every policy x leaf size x scalar, 40 trees) or 'few' (4: a fast local loop)")
+set_property(CACHE BVH_TEST_MATRIX PROPERTY STRINGS full few)
 set(BVH_TEST_SOURCES "" CACHE STRING "Test files (test_*.cpp names) to build into bvh_tests; empty: all")
 
 if(BVH_TOP_LEVEL)

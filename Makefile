@@ -1,11 +1,13 @@
 # One-command entry points. Each target first installs the Debian packages it needs.
 #   make run    build and render the bundled default scene, print stats and timings
-#   make test   build and run the unit suite (Release)
+#   make test   build and run the unit suite (Release; 4 tree configurations, no bench tools;
+#               MATRIX=full: all 40 and the bench tools, as CI runs it)
 #   make bench  run the quick benchmark and write bench/results/ (BENCH=full: the whole matrix, ~1 h)
 #   make fuzz   fuzz the OFF reader and the queries on what it reads (clang, ASan+UBSan), FUZZ_SECONDS
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
+MATRIX ?= few
 BENCH ?= quick
 BENCH_ARGS ?=
 PACKAGES = cmake g++ make libglm-dev catch2 libbenchmark-dev
@@ -25,7 +27,9 @@ bench-deps:
 configure:
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
 
-test: deps configure
+test: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_TEST_MATRIX=$(MATRIX) \
+	    -DBVH_BUILD_BENCH=$(if $(filter full,$(MATRIX)),ON,OFF) $(CMAKE_FLAGS)
 	cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
@@ -33,7 +37,8 @@ run: deps configure
 	cmake --build $(BUILD) -j $(JOBS) --target raycast
 	./scripts/run-default-scene.sh $(BUILD)
 
-bench: bench-deps configure
+bench: bench-deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_BUILD_BENCH=ON $(CMAKE_FLAGS)
 	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_trace_probe bvh_trace_probe_baseline
 	./bench/run.sh $(BUILD) $(if $(filter full,$(BENCH)),--full) $(BENCH_ARGS)
 

@@ -24,6 +24,11 @@ else()
     target_link_libraries(bvh_tests PRIVATE Catch2::Catch2)
 endif()
 target_compile_definitions(bvh_tests PRIVATE BVH_CATCH_VERSION=${BVH_CATCH_VERSION})
+if(BVH_TEST_MATRIX STREQUAL "few")
+    target_compile_definitions(bvh_tests PRIVATE BVH_TEST_FEW_CONFIGS)
+elseif(NOT BVH_TEST_MATRIX STREQUAL "full")
+    message(FATAL_ERROR "BVH_TEST_MATRIX is '${BVH_TEST_MATRIX}': use full or few")
+endif()
 target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Catch2 v2's main pulls in <regex>, where g++ 12 at -O1 warns maybe-uninitialized inside
 # libstdc++ (not our code); keep -Werror for everything else.
