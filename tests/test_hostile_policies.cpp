@@ -34,14 +34,17 @@ struct PlaneOnAxis {  // a plane split on a bad axis
         split = bvh::Split<T>{Axis, task.centroid_bounds.center().x};
     }
 };
+/// `box` shrunk about its centre to a quarter of its size.
+template <class T>
+bvh::Aabb<T> quarter_size(const bvh::Aabb<T>& box) {
+    const bvh::Vec3<T> c = box.center(), h = box.extent() * T(0.125);
+    return {c - h, c + h};
+}
 struct ShrunkChildren {  // the children's boxes a quarter of the right size
     template <class T>
     void operator()(bvh::SplitTask<T>&, bvh::Split<T>& split) const {
-        if (!split.children) return;
-        for (auto& child : *split.children) {
-            const bvh::Vec3<T> c = child.bounds.center(), h = child.bounds.extent() * T(0.125);
-            child.bounds = {c - h, c + h};
-        }
+        if (split.children)
+            for (auto& child : *split.children) child.bounds = quarter_size(child.bounds);
     }
 };
 struct EmptyChildren {
@@ -61,11 +64,8 @@ struct NanChildren {
 struct TinyCentroidBoxes {  // the children's centroid boxes a quarter of the right size
     template <class T>
     void operator()(bvh::SplitTask<T>&, bvh::Split<T>& split) const {
-        if (!split.children) return;
-        for (auto& child : *split.children) {
-            const bvh::Vec3<T> c = child.centroid_bounds.center(), h = child.centroid_bounds.extent() * T(0.125);
-            child.centroid_bounds = {c - h, c + h};
-        }
+        if (split.children)
+            for (auto& child : *split.children) child.centroid_bounds = quarter_size(child.centroid_bounds);
     }
 };
 struct RewrittenIndex {  // the references' input indices overwritten

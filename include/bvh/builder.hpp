@@ -41,18 +41,16 @@ public:
     using Ref = PrimitiveRef<T>;
     using Node = BvhNode<T>;
 
-    /// Reorders `refs` into leaf order and returns the nodes, root first, in `storage` (its
-    /// contents dropped, its capacity reused), on the workers of `executor`. `leaf_block`:
-    /// primitives a leaf tests at once (SplitTask::leaf_block).
+    /// Reorders `refs` into leaf order and returns the nodes, root first, built on the workers
+    /// of `executor`. `leaf_block`: primitives a leaf tests at once (SplitTask::leaf_block).
     static std::vector<Node> build(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy,
-                                   Executor& executor, std::size_t leaf_block = 1, std::vector<Node> storage = {}) {
-        storage.clear();
-        if (refs.empty()) return storage;
+                                   Executor& executor, std::size_t leaf_block = 1) {
+        if (refs.empty()) return {};
         Builder builder(refs, options, policy, leaf_block);
         const ChildBounds<T> root = builder.root_bounds(executor);
         if (executor.size() > 1 && refs.size() >= 2 * std::max<std::size_t>(options.parallel_threshold, 1))
-            return builder.build_parallel(executor, root, std::move(storage));
-        std::vector<Node> nodes = std::move(storage);
+            return builder.build_parallel(executor, root);
+        std::vector<Node> nodes;
         reserve_huge(nodes, expected_nodes(refs.size()));
         nodes.emplace_back();
         builder.build_node(nodes, 0, 0, refs.size(), 0, root);
@@ -190,7 +188,7 @@ private:
 
     /// The workers need not run at once: one that finds nothing to do while others are busy
     /// waits, but a worker alone takes every task in turn.
-    std::vector<Node> build_parallel(Executor& executor, const ChildBounds<T>& root, std::vector<Node> storage) {
+    std::vector<Node> build_parallel(Executor& executor, const ChildBounds<T>& root) {
         const std::size_t threads = executor.size();
         const std::size_t n = refs_.size();
         cut_ = std::max({options_.parallel_threshold, n / (8 * threads), std::size_t(2)});
@@ -213,7 +211,7 @@ private:
         executor.run(work);
         for (auto& failure : failures)
             if (failure) std::rethrow_exception(failure);
-        return assemble(executor, std::move(storage));
+        return assemble(executor);
     }
 
     void run_tasks(std::size_t worker) {
@@ -277,7 +275,8 @@ private:
     }
 
     /// Lays the top nodes and the subtrees out depth first, as build_node would have.
-    std::vector<Node> assemble(Executor& executor, std::vector<Node> nodes) {
+    std::vector<Node> assemble(Executor& executor) {
+        std::vector<Node> nodes;
         struct Copy {
             const TopNode* subtree;
             std::size_t base;  ///< where the subtree's nodes after its root go

@@ -225,15 +225,6 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
     out.nodes.assign(nodes.begin(), nodes.end());
 }
 
-/// Scales every box of `tree` into `frame` (rounded outwards where that is inexact).
-template <class T, int W>
-void apply_frame(WideTree<T, W>& tree, const Frame<T>& frame) {
-    if (frame.identity()) return;
-    for (auto& node : tree.nodes)
-        for (int lane = 0; lane < W; ++lane)
-            if (node.used(lane)) node.set_box(lane, frame.to_outward(node.box(lane)));
-}
-
 /// The binary tree that `tree` was collapsed from, node for node in the builder's order (root
 /// first; a node's two children appended together, then the left subtree, then the right).
 /// Leaf boxes are the wide nodes' lanes (out of `frame`), inner boxes the unions of their

@@ -38,9 +38,9 @@ public:
     virtual ~Executor() = default;
     /// Workers, the calling thread included (>= 1).
     virtual std::size_t size() const = 0;
-    /// Calls job(worker) once for each worker in [0, size()), all at once (the builder's workers
-    /// wait for each other's tasks), and returns when every call has returned. If calls throw,
-    /// rethrows one of the exceptions after all have returned.
+    /// Calls job(worker) once for each worker in [0, size()), concurrently or one after the
+    /// other (the builder needs no two calls to overlap), and returns when every call has
+    /// returned. If calls throw, rethrows one of the exceptions after all have returned.
     virtual void run(WorkerJob job) = 0;
 };
 

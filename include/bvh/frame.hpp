@@ -19,17 +19,24 @@
 
 namespace bvh::detail {
 
+/// Magnitudes within [2^-e, 2^e], e a quarter of the exponent range (float: 2^+-32, double:
+/// 2^+-256), are ordinary: scaled by a power of two anywhere in that window, the arithmetic of
+/// the tests neither overflows nor leaves the normal range.
+template <class T>
+inline constexpr int ordinary_exponent = std::numeric_limits<T>::max_exponent / 4;
+
+/// True for a magnitude that needs scaling: positive, finite and outside the ordinary window.
+template <class T>
+bool is_extraordinary(T magnitude) {
+    return magnitude > 0 && std::isfinite(magnitude) &&
+           (magnitude < std::ldexp(T(1), -ordinary_exponent<T>) || magnitude > std::ldexp(T(1), ordinary_exponent<T>));
+}
+
 template <class T>
 class Frame {
 public:
     /// The identity.
     Frame() = default;
-
-    /// Magnitudes within [2^-e, 2^e], e a quarter of the exponent range (float: 2^+-32,
-    /// double: 2^+-256), are ordinary: scaled by a power of two anywhere in that window, the
-    /// arithmetic of the tests neither overflows nor leaves the normal range.
-    static T ordinary_low() { return std::ldexp(T(1), -std::numeric_limits<T>::max_exponent / 4); }
-    static T ordinary_high() { return std::ldexp(T(1), std::numeric_limits<T>::max_exponent / 4); }
 
     /// The frame for a scene whose box is `bounds`: the identity when its largest |coordinate|
     /// is ordinary (or the scene is one point at the origin), else the power of two that brings
@@ -37,7 +44,7 @@ public:
     explicit Frame(const Aabb<T>& bounds) {
         const T largest = std::max({std::abs(bounds.min.x), std::abs(bounds.min.y), std::abs(bounds.min.z),
                                     std::abs(bounds.max.x), std::abs(bounds.max.y), std::abs(bounds.max.z)});
-        if (!(largest > 0) || !(largest < ordinary_low() || largest > ordinary_high()) || !std::isfinite(largest)) return;
+        if (!is_extraordinary(largest)) return;
         exponent_ = -std::ilogb(largest);
         // In two factors: 2^149 (for a scene of the smallest subnormals) is not a float; its
         // halves are.
@@ -79,7 +86,6 @@ public:
         bool moved = false;  ///< offset and shift apply (a flag, so ordinary queries test no long double)
         long double offset = 0;
         int shift = 0;
-        bool exact() const { return !moved; }
         T to_caller(T t) const { return moved ? T(offset + std::ldexp(static_cast<long double>(t), shift)) : t; }
         T to_frame(T t) const { return moved ? T(std::ldexp(static_cast<long double>(t) - offset, -shift)) : t; }
     };

@@ -156,11 +156,6 @@ public:
         });
     }
 
-    void clear() {
-        packs_.clear();
-        first_.clear();
-        size_ = 0;
-    }
     std::size_t size() const { return size_; }
     View view() const { return View(*this); }
     const Pack* packs() const { return packs_.data(); }
@@ -242,10 +237,6 @@ public:
         }
     }
 
-    void clear() {
-        primitives_.clear();
-        ids_.clear();
-    }
     std::size_t size() const { return primitives_.size(); }
     const std::vector<Primitive>& view() const { return primitives_; }
     std::uint32_t original_index(std::size_t i) const { return ids_[i]; }

@@ -270,7 +270,7 @@ public:
             auto hit = detail::with_kernels(isa_, [&](auto kernels) {
                 return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), framed.ray, counters);
             });
-            if (hit && !framed.exact()) hit->t = framed.to_caller(hit->t);
+            if (hit) hit->t = framed.to_caller(hit->t);
             return hit;
         } else {
             return intersect_primitives<false>(ray, counters);

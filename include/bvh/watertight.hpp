@@ -11,6 +11,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "bvh/frame.hpp"
 #include "bvh/platform.hpp"
 #include "bvh/vec3.hpp"
 #include "bvh/hit.hpp"
@@ -63,11 +64,10 @@ struct WatertightRay {
     /// subnormal).
     static T scale_for(const Vec3<T>& direction) {
         const T largest = std::max({std::abs(direction.x), std::abs(direction.y), std::abs(direction.z)});
-        constexpr int e = std::numeric_limits<T>::max_exponent / 4;  // float 32, double 256
-        const T low = std::ldexp(T(1), -e), high = std::ldexp(T(1), e);
-        if (!(largest > 0) || !(largest < low || largest > high) || !std::isfinite(largest)) return T(1);
+        if (!detail::is_extraordinary(largest)) return T(1);
+        constexpr int e = detail::ordinary_exponent<T>;
         const int exponent = std::ilogb(largest);
-        return std::ldexp(T(1), largest < low ? -e - exponent : e - exponent);
+        return std::ldexp(T(1), exponent < 0 ? -e - exponent : e - exponent);
     }
 
     /// True when cross(p1 - p0, p2 - p0) is zero. Exact for float vertices (differences and
