@@ -413,14 +413,20 @@ struct Set {
     template <class T, int W, class Counters>
     static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
                                              const Ray<T>& ray, Counters& counters) {
-        return walk<Order::octant>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, false>(packs, ray), counters).best();
+        // The leaf is held by reference: returned by value, its raw PackRay storage was copied
+        // once per ray.
+        PackLeaf<T, W, false> leaf(packs, ray);
+        walk<Order::octant>(nodes, RayTest<T, W>(ray), LeafByReference<PackLeaf<T, W, false>>{leaf}, counters);
+        return leaf.best();
     }
 
     /// Children in lane order: an occlusion ray stops at any hit, so sorting would buy little.
     template <class T, int W, class Counters>
     static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
                         Counters& counters) {
-        return walk<Order::lanes>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, true>(packs, ray), counters).found();
+        PackLeaf<T, W, true> leaf(packs, ray);
+        walk<Order::lanes>(nodes, RayTest<T, W>(ray), LeafByReference<PackLeaf<T, W, true>>{leaf}, counters);
+        return leaf.found();
     }
 
     /// The walk for a ray with any leaf callback: `leaf(first, count, tmax)` may lower tmax
