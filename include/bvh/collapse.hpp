@@ -133,12 +133,17 @@ void set_octant_orders(WideNode<T, W>& node) {
         int order[W];
         for (int lane = 0; lane < W; ++lane) {
             order[lane] = lane;
-            if (lane >= used) continue;
-            key[lane] = (octant & 1 ? -cx[lane] : cx[lane]) + (octant & 2 ? -cy[lane] : cy[lane]) +
-                        (octant & 4 ? -cz[lane] : cz[lane]);
-            int at = lane;  // insertion sort: stable, and at most 8 keys
-            for (; at > 0 && key[order[at - 1]] > key[lane]; --at) order[at] = order[at - 1];
-            order[at] = lane;
+            if (lane < used)
+                key[lane] = (octant & 1 ? -cx[lane] : cx[lane]) + (octant & 2 ? -cy[lane] : cy[lane]) +
+                            (octant & 4 ? -cz[lane] : cz[lane]);
+        }
+        // A stable sort by counting, without branches on the keys: lane i goes after every lane
+        // with a smaller key and every earlier lane with the same key. (An insertion sort's
+        // mispredicted branches made this a third of a refit's time.)
+        for (int i = 0; i < used; ++i) {
+            int rank = 0;
+            for (int j = 0; j < used; ++j) rank += int(key[j] < key[i]) | (int(key[j] == key[i]) & int(j < i));
+            order[rank] = i;
         }
         for (int position = 0; position < W; ++position) {
             const int backward = position < used ? order[used - 1 - position] : order[position];
