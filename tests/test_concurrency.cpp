@@ -74,6 +74,10 @@ TEMPLATE_TEST_CASE("builds on 1 to 16 threads give the one-thread tree", "[build
         const bvh::Bvh<bvh::Triangle<T>> tree(triangles, options);
         INFO(threads << " threads");
         CHECK(test::same_tree(tree, reference));
+        std::size_t different = 0;
+        for (std::size_t i = 0; i < tree.size(); ++i)
+            different += !test::same_primitive(tree.primitives()[i], reference.primitives()[i]);
+        CHECK(different == 0);
     }
 }
 
@@ -96,4 +100,35 @@ TEMPLATE_TEST_CASE("the binary view asked for by many threads at once is made on
         CHECK(sizes[i] == sizes[0]);
     }
     CHECK(sizes[0] == 2 * tree.stats().leaf_count - 1);
+}
+
+TEST_CASE("refit on several threads gives the one-thread tree", "[refit][threads]") {
+    const auto input = bvh_support::random_soup<float>(20000, 9);
+    // Every vertex moved by its own pseudo-random offset of up to a tenth of the scene.
+    bvh_support::Random random(8);
+    std::vector<bvh::Triangle<float>> motion;
+    for (const auto& t : input) {
+        const auto offset = [&] {
+            return bvh::Vec3<float>{float(random.uniform(-0.1, 0.1)), float(random.uniform(-0.1, 0.1)),
+                                    float(random.uniform(-0.1, 0.1))};
+        };
+        motion.push_back({t.p0 + offset(), t.p1 + offset(), t.p2 + offset()});
+    }
+    bvh::BuildOptions one;
+    one.threads = 1;
+    bvh::Bvh<bvh::Triangle<float>> reference(input, one);
+    reference.refit(motion);
+    for (std::size_t threads : {2, 3, 8}) {
+        bvh::BuildOptions options;
+        options.threads = threads;
+        options.parallel_threshold = 1;  // the pool runs even for this small scene
+        bvh::Bvh<bvh::Triangle<float>> tree(input, options);
+        tree.refit(motion);
+        INFO(threads << " threads");
+        CHECK(test::same_tree(tree, reference));
+        std::size_t different = 0;
+        for (std::size_t i = 0; i < tree.size(); ++i)
+            different += !test::same_primitive(tree.primitives()[i], reference.primitives()[i]);
+        CHECK(different == 0);
+    }
 }

@@ -16,6 +16,7 @@
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
+#include "bvh/platform.hpp"
 #include "bvh/split/split.hpp"
 #include "bvh/triangle_pack.hpp"
 
@@ -156,6 +157,30 @@ public:
         });
     }
 
+    /// Writes the moved triangles (input order, as many as built) into their lanes, scaled
+    /// into `frame`; the leaf order and the packs stay where they are. Allocates nothing.
+    void refit(const std::vector<Triangle<T>>& moved, Executor& executor, const detail::Frame<T>& frame) {
+        frame_ = frame;
+        detail::for_each_chunk(executor, packs_.size(), std::size_t(1) << 14, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t p = begin; p < end; ++p) {
+                // The reads of `moved` are in leaf order, scattered over the input: start them
+                // a few packs ahead so that their cache misses overlap.
+                constexpr std::size_t ahead = 8;
+                if (p + ahead < end)
+                    for (int lane = 0; lane < Pack::lanes; ++lane) {
+                        const std::uint32_t id = packs_[p + ahead].id[lane];
+                        if (id != Pack::padding) detail::prefetch(&moved[id]);
+                    }
+                Pack& pack = packs_[p];
+                for (int lane = 0; lane < Pack::lanes; ++lane) {
+                    const std::uint32_t id = pack.id[lane];
+                    const Triangle<T>& t = moved[id == Pack::padding ? pack.id[0] : id];
+                    pack.set(lane, frame.identity() ? t : Triangle<T>{frame.to(t.p0), frame.to(t.p1), frame.to(t.p2)}, id);
+                }
+            }
+        });
+    }
+
     std::size_t size() const { return size_; }
     View view() const { return View(*this); }
     const Pack* packs() const { return packs_.data(); }
@@ -172,6 +197,18 @@ public:
         for (std::uint32_t i = 0; i < count; ++i)
             if (f(triangle(first + i / 4, int(i % 4)), packs_[first + i / 4].id[i % 4])) return true;
         return false;
+    }
+    /// Box of the `count` triangles of the leaf at pack `first`, in the frame (the coordinates
+    /// the walk tests).
+    Aabb<T> leaf_box(std::uint32_t first, std::uint32_t count) const {
+        Aabb<T> box;
+        for (std::uint32_t i = 0; i < count; ++i) {
+            const Pack& pack = packs_[first + i / 4];
+            const int lane = int(i % 4);
+            for (int vertex = 0; vertex < 3; ++vertex)
+                box.extend(Vec3<T>{pack.v[vertex][0][lane], pack.v[vertex][1][lane], pack.v[vertex][2][lane]});
+        }
+        return box;
     }
     /// The triangle in lane `lane` of pack `pack`, out of the frame.
     Triangle<T> triangle(std::size_t pack, int lane) const {
@@ -237,6 +274,23 @@ public:
         }
     }
 
+    /// Copies the moved primitives (input order, as many as built) into leaf order. Allocates
+    /// nothing when Primitive's copy assignment cannot throw; otherwise the copy is made beside
+    /// the old storage, so that a throwing copy leaves it as it was.
+    void refit(const std::vector<Primitive>& moved, Executor& executor) {
+        constexpr std::size_t parallel_items = 1 << 16;
+        if constexpr (std::is_nothrow_copy_assignable_v<Primitive>) {
+            detail::for_each_chunk(executor, primitives_.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t i = begin; i < end; ++i) primitives_[i] = moved[ids_[i]];
+            });
+        } else {
+            std::vector<Primitive> copy;
+            copy.reserve(primitives_.size());
+            for (const std::uint32_t id : ids_) copy.push_back(moved[id]);
+            primitives_.swap(copy);
+        }
+    }
+
     std::size_t size() const { return primitives_.size(); }
     const std::vector<Primitive>& view() const { return primitives_; }
     std::uint32_t original_index(std::size_t i) const { return ids_[i]; }
@@ -245,6 +299,14 @@ public:
         for (std::uint32_t i = first, last = first + count; i < last; ++i)
             if (f(primitives_[i], ids_[i])) return true;
         return false;
+    }
+    /// Box of the `count` primitives of the leaf at `first`, scaled outward into `frame`.
+    Aabb<typename Primitive::Scalar> leaf_box(std::uint32_t first, std::uint32_t count,
+                                              const detail::Frame<typename Primitive::Scalar>& frame) const {
+        Aabb<typename Primitive::Scalar> box;
+        for (std::uint32_t i = first, last = first + count; i < last; ++i)
+            box.extend(frame.identity() ? primitives_[i].bounds() : frame.to_outward(primitives_[i].bounds()));
+        return box;
     }
     /// Where the leaf at `first` starts (for prefetching).
     const void* address(std::uint32_t first) const { return primitives_.data() + first; }

@@ -148,6 +148,34 @@ public:
     /// thread queries the tree.
     void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
+    /// Updates the tree after its primitives moved: `moved` holds as many primitives as the
+    /// tree, in input order. Every box is recomputed bottom-up from the moved primitives; the
+    /// topology and the leaf order are kept, so ids stay valid and queries agree with the moved
+    /// primitives exactly as after a build. The tree's quality (stats().sah_cost) degrades as
+    /// the primitives move away from where the tree was built; rebuild() restores it
+    /// (docs/design.md, "Refit"). Throws std::invalid_argument as the constructor does, and for
+    /// a wrong count, leaving the tree as it was. Runs on BuildOptions' threads; allocates
+    /// nothing in proportion to the tree. Not while another thread queries the tree.
+    void refit(const std::vector<Primitive>& moved) {
+        if (moved.size() != size())
+            throw std::invalid_argument("bvh::Bvh::refit: " + std::to_string(moved.size()) +
+                                        " primitives, but the tree holds " + std::to_string(size()));
+        if (empty()) return;
+        on_executor(moved.size(), [&](Executor& executor) {
+            const Aabb<Scalar> scene = checked_bounds(moved, executor, [](std::size_t, const Aabb<Scalar>&, const Vec3<Scalar>&) {});
+            // Nothing below throws (but a throwing copy of a primitive, before any change).
+            const detail::Frame<Scalar> frame(scene);
+            if constexpr (packed)
+                storage_.refit(moved, executor, frame);
+            else
+                storage_.refit(moved, executor);
+            refit_boxes(frame, executor);
+            frame_ = frame;
+            bounds_ = scene;
+        });
+        binary_.reset();
+    }
+
     std::size_t size() const { return storage_.size(); }
     bool empty() const { return storage_.size() == 0; }
     /// Box of all primitives; empty for the empty tree.
@@ -385,25 +413,33 @@ private:
         if (!isa_available(isa))
             throw std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
                                         ", but those kernels are not compiled in or this CPU cannot run them");
-        // The threads are resolved here, once: every phase of the build runs on this executor.
-        std::optional<ThreadPool> pool;
-        SequentialExecutor sequential;
-        Executor* executor = options_.executor;
-        if (!executor) {
-            const std::size_t threads = detail::resolve_threads(options_.threads);
-            // Inputs the builder would build on one thread anyway start no thread.
-            const std::size_t parallel_build = 2 * std::max<std::size_t>(options_.parallel_threshold, 1);
-            if (threads > 1 && primitives.size() >= std::min(parallel_build, parallel_items))
-                executor = &pool.emplace(threads);
-            else
-                executor = &sequential;
+        on_executor(primitives.size(), [&](Executor& executor) { build_on(primitives, policy, isa, executor); });
+    }
+
+    /// Runs f(executor) on BuildOptions' executor, or on a pool of BuildOptions::threads for
+    /// `items` primitives (fewer than a parallel build needs start no thread).
+    template <class F>
+    void on_executor(std::size_t items, F&& f) const {
+        if (options_.executor) return f(*options_.executor);
+        const std::size_t threads = detail::resolve_threads(options_.threads);
+        const std::size_t parallel_build = 2 * std::max<std::size_t>(options_.parallel_threshold, 1);
+        if (threads > 1 && items >= std::min(parallel_build, parallel_items)) {
+            ThreadPool pool(threads);
+            return f(pool);
         }
-        detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
+        SequentialExecutor sequential;
+        f(sequential);
+    }
+
+    /// Checks every primitive's bounds and centroid (throws std::invalid_argument naming the
+    /// lowest bad index) and returns the box of all; each(i, box, centroid) sees the good ones.
+    template <class Each>
+    static Aabb<Scalar> checked_bounds(const std::vector<Primitive>& primitives, Executor& executor, Each&& each) {
         Aabb<Scalar> scene;
         std::mutex scene_merge;
         // Chunks run in index order and each stops at its first bad primitive, so the error
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
-        detail::for_each_chunk(*executor, primitives.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
+        detail::for_each_chunk(executor, primitives.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
             Aabb<Scalar> chunk;
             for (std::size_t i = begin; i < end; ++i) {
                 const Aabb<Scalar> box = primitives[i].bounds();
@@ -412,16 +448,24 @@ private:
                     throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
                 if (box.empty())
                     throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
-                refs[i] = {box, centroid, std::uint32_t(i)};
+                each(i, box, centroid);
                 chunk.extend(box);
             }
             const std::lock_guard<std::mutex> lock(scene_merge);
             scene.extend(chunk);
         });
+        return scene;
+    }
+
+    void build_on(std::vector<Primitive>& primitives, const SplitPolicy& policy, Isa isa, Executor& executor) {
+        detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
+        const Aabb<Scalar> scene = checked_bounds(primitives, executor, [&](std::size_t i, const Aabb<Scalar>& box, const Vec3<Scalar>& centroid) {
+            refs[i] = {box, centroid, std::uint32_t(i)};
+        });
         // A scene of tiny or huge coordinates is built and stored in its frame (frame.hpp).
         const detail::Frame<Scalar> frame(scene);
         if (!frame.identity())
-            detail::for_each_chunk(*executor, refs.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
+            detail::for_each_chunk(executor, refs.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t i = begin; i < end; ++i) {
                     refs[i].bounds = frame.to_outward(refs[i].bounds);
                     // A triangle's centroid is taken in the frame: p / 3 rounds differently for
@@ -436,7 +480,7 @@ private:
             });
         detail::WideTree<Scalar, Width> wide;
         Storage storage;
-        build_valid(primitives, refs, *executor, policy, frame, wide, storage);
+        build_valid(primitives, refs, executor, policy, frame, wide, storage);
         // Commit: moves of vectors and copies of plain values.
         wide_ = std::move(wide);
         storage_ = std::move(storage);
@@ -444,6 +488,62 @@ private:
         bounds_ = scene;
         isa_ = isa;
         binary_.reset();
+    }
+
+    /// refit()'s box pass: each leaf lane's box from its primitives, each inner lane's from
+    /// the lanes of its node, children before parents (a wide node's children come after it).
+    /// With more than one thread, the subtrees two levels below the root are refitted in
+    /// parallel, then the nodes above them.
+    void refit_boxes(const detail::Frame<Scalar>& frame, Executor& executor) {
+        // From the storage, just written in leaf order: no second pass over the input's order.
+        const auto leaf_box = [&](std::uint32_t first, std::uint32_t count) {
+            if constexpr (packed)
+                return storage_.leaf_box(first, count);
+            else
+                return storage_.leaf_box(first, count, frame);
+        };
+        const auto node_box = [&](std::uint32_t n) {
+            Aabb<Scalar> box;
+            for (int lane = 0; lane < Width; ++lane)
+                if (wide_.nodes[n].used(lane)) box.extend(wide_.nodes[n].box(lane));
+            return box;
+        };
+        // Refits node n and its subtree down to (not into) wide depth `stop` (n at `depth`);
+        // nodes at `stop` are taken as refitted. Recursion as deep as the tree (<= 64 levels).
+        const auto refit_node = [&](auto& self, std::uint32_t n, int depth, int stop) -> Aabb<Scalar> {
+            TraversalNode& node = wide_.nodes[n];
+            Aabb<Scalar> total;
+            for (int lane = 0; lane < Width; ++lane) {
+                if (!node.used(lane)) continue;
+                const std::uint32_t child = node.index[lane];
+                const Aabb<Scalar> box = node.is_leaf(lane) ? leaf_box(child, node.count(lane))
+                                         : depth + 1 == stop ? node_box(child)
+                                                             : self(self, child, depth + 1, stop);
+                node.set_box(lane, box);
+                total.extend(box);
+            }
+            detail::set_octant_orders(node);
+            return total;
+        };
+        constexpr int never = -1;
+        if (executor.size() <= 1) {
+            refit_node(refit_node, 0, 0, never);
+            return;
+        }
+        // The inner nodes two levels down: at most Width^2, independent of each other.
+        std::uint32_t frontier[Width * Width];
+        std::size_t frontier_size = 0;
+        const TraversalNode& root = wide_.nodes[0];
+        for (int lane = 0; lane < Width; ++lane) {
+            if (!root.used(lane) || root.is_leaf(lane)) continue;
+            const TraversalNode& child = wide_.nodes[root.index[lane]];
+            for (int grand = 0; grand < Width; ++grand)
+                if (child.used(grand) && !child.is_leaf(grand)) frontier[frontier_size++] = child.index[grand];
+        }
+        detail::for_each_chunk(executor, frontier_size, 2, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) refit_node(refit_node, frontier[i], 2, never);
+        });
+        refit_node(refit_node, 0, 0, 2);
     }
 
     /// Loops over fewer items than this (validation) stay on one thread.
