@@ -34,6 +34,13 @@ if(BVH_BENCH_NATIVE)
     target_compile_options(bvh_trace_probe PRIVATE -march=native)
 endif()
 
+# An animated scene: refit + trace against rebuild + trace, beside Embree's refit.
+add_executable(bvh_animate animate.cpp)
+target_link_libraries(bvh_animate PRIVATE bvh_support)
+if(BVH_BENCH_NATIVE)
+    target_compile_options(bvh_animate PRIVATE -march=native)
+endif()
+
 # The same probe compiled with the project's flags alone (no -march): what a renderer built
 # for baseline x86-64 gets through the run-time ISA dispatch. run.sh runs both.
 add_executable(bvh_trace_probe_baseline trace_probe.cpp)
@@ -47,6 +54,8 @@ if(embree_FOUND)
     target_compile_definitions(bvh_bench PRIVATE BVH_HAVE_EMBREE=1)
     target_link_libraries(bvh_trace_probe PRIVATE embree)
     target_compile_definitions(bvh_trace_probe PRIVATE BVH_HAVE_EMBREE=1)
+    target_link_libraries(bvh_animate PRIVATE embree)
+    target_compile_definitions(bvh_animate PRIVATE BVH_HAVE_EMBREE=1)
 else()
     message(STATUS "bvh_bench: Embree 3 not found, measuring our trees only")
 endif()

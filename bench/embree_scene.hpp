@@ -53,24 +53,23 @@ private:
 /// which is the figure to hold our tree's memory against.
 class EmbreeScene {
 public:
-    /// Sets the geometry up; the acceleration structure is built by commit().
-    EmbreeScene(const EmbreeDevice& device, const Triangles& triangles, RTCBuildQuality quality)
+    /// Sets the geometry up; the acceleration structure is built by commit(). Embree refits
+    /// (RTC_BUILD_QUALITY_REFIT for the geometry) only in a scene of RTC_BUILD_QUALITY_LOW,
+    /// its two-level mode; `geometry_quality` defaults to the scene's.
+    EmbreeScene(const EmbreeDevice& device, const Triangles& triangles, RTCBuildQuality quality,
+                std::optional<RTCBuildQuality> geometry_quality = std::nullopt)
         : scene_(rtcNewScene(device.get())), vertices_(9 * triangles.size() + 1), indices_(3 * triangles.size()) {
         rtcSetSceneBuildQuality(scene_, quality);
+        if (geometry_quality == RTC_BUILD_QUALITY_REFIT) rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_DYNAMIC);
         RTCGeometry geometry = rtcNewGeometry(device.get(), RTC_GEOMETRY_TYPE_TRIANGLE);
-        for (std::size_t i = 0; i < triangles.size(); ++i) {
-            const bvh::Vec3<float>* p[3] = {&triangles[i].p0, &triangles[i].p1, &triangles[i].p2};
-            for (int k = 0; k < 3; ++k) {
-                for (int axis = 0; axis < 3; ++axis) vertices_[9 * i + 3 * k + axis] = (*p[k])[axis];
-                indices_[3 * i + k] = unsigned(3 * i + k);
-            }
-        }
+        write_vertices(triangles);
+        for (std::size_t i = 0; i < 3 * triangles.size(); ++i) indices_[i] = unsigned(i);
         // One float of padding: Embree may read 16 bytes at the last vertex.
         rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, vertices_.data(), 0,
                                    3 * sizeof(float), 3 * triangles.size());
         rtcSetSharedGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, indices_.data(), 0,
                                    3 * sizeof(unsigned), triangles.size());
-        rtcSetGeometryBuildQuality(geometry, quality);
+        rtcSetGeometryBuildQuality(geometry, geometry_quality.value_or(quality));
         rtcCommitGeometry(geometry);
         rtcAttachGeometry(scene_, geometry);
         rtcReleaseGeometry(geometry);
@@ -79,8 +78,16 @@ public:
     EmbreeScene(const EmbreeScene&) = delete;
     EmbreeScene& operator=(const EmbreeScene&) = delete;
 
-    /// Builds the acceleration structure.
+    /// Builds the acceleration structure (or refits it, see the constructor).
     void commit() { rtcCommitScene(scene_); }
+
+    /// New positions for the same triangles; commit() then rebuilds or refits.
+    void move(const Triangles& triangles) {
+        write_vertices(triangles);
+        RTCGeometry geometry = rtcGetGeometry(scene_, 0);
+        rtcUpdateGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+        rtcCommitGeometry(geometry);
+    }
 
     /// rtcIntersect1: the nearest hit, with Hit::primitive the input triangle index.
     std::optional<bvh::Hit<float>> closest_hit(const bvh::Ray<float>& r) const {
@@ -106,6 +113,14 @@ public:
     }
 
 private:
+    void write_vertices(const Triangles& triangles) {
+        for (std::size_t i = 0; i < triangles.size(); ++i) {
+            const bvh::Vec3<float>* p[3] = {&triangles[i].p0, &triangles[i].p1, &triangles[i].p2};
+            for (int k = 0; k < 3; ++k)
+                for (int axis = 0; axis < 3; ++axis) vertices_[9 * i + 3 * k + axis] = (*p[k])[axis];
+        }
+    }
+
     static void set_ray(RTCRay& ray, const bvh::Ray<float>& r) {
         ray.org_x = r.origin.x;
         ray.org_y = r.origin.y;

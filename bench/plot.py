@@ -431,6 +431,64 @@ def flags_table(path):
                       "baseline / native"], body), ""]
 
 
+def load_animation(path):
+    """bvh_animate's CSV (bench/run.sh): a dict of columns, or None when it was not run."""
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return None
+    return {k: [float(r[k]) for r in rows] for k in rows[0]}
+
+
+def plot_animation(path, a):
+    """Trace speed of the refitted tree relative to a tree rebuilt every frame, and the ratio
+    of their SAH costs, frame by frame; Embree's refitted scene on the same rays beside it."""
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4.2))
+    frames = a["frame"]
+    for key, label, style in [("primary", "primary rays", "-"), ("incoherent", "incoherent rays", "--")]:
+        left.plot(frames, [r / b for r, b in zip(a[key + "_refit_mrays"], a[key + "_rebuild_mrays"])], style,
+                  color="C0", label=f"ours refitted, {label}")
+        if any(a[key + "_embree_refit_mrays"]):
+            left.plot(frames, [e / b for e, b in zip(a[key + "_embree_refit_mrays"], a[key + "_rebuild_mrays"])],
+                      style, color="C3", label=f"Embree refitted, {label}")
+    left.axhline(1.0, color="gray", lw=0.8)
+    left.set_xlabel("frame (the twist grows every frame)")
+    left.set_ylabel("trace speed / ours rebuilt every frame")
+    left.legend(fontsize=8)
+    left.grid(alpha=0.3)
+    right.plot(frames, [r / b for r, b in zip(a["sah_refit"], a["sah_rebuild"])], color="C0")
+    right.set_xlabel("frame")
+    right.set_ylabel("SAH cost refitted / rebuilt")
+    right.grid(alpha=0.3)
+    fig.suptitle("Animated bunny, 1 thread: refit every frame against rebuild every frame")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def animation_table(a):
+    if not a:
+        return []
+    med = statistics.median
+    n = len(a["frame"])
+    lines = ["## Animation: refit against rebuild", "",
+             f"bvh_animate (bench/animate.cpp): the bunny twisted a little more every frame for {n} frames, "
+             "1 thread; per-frame medians (ms), and the refitted tree against one rebuilt every frame.", "",
+             md_table(["", "ours refit", "ours rebuild", "Embree refit", "Embree MEDIUM build"],
+                      [["time per frame (ms)", num(med(a["refit_ms"])), num(med(a["rebuild_ms"])),
+                        num(med(a["embree_refit_ms"])), num(med(a["embree_build_ms"]))]]), ""]
+    body = []
+    for i in sorted({0, n // 10, n // 4, n // 2, n - 1}):
+        body.append([int(a["frame"][i]), num(a["sah_refit"][i] / a["sah_rebuild"][i], 3),
+                     num(a["primary_refit_mrays"][i] / a["primary_rebuild_mrays"][i], 3),
+                     num(a["incoherent_refit_mrays"][i] / a["incoherent_rebuild_mrays"][i], 3)])
+    lines += [md_table(["frame", "SAH refitted / rebuilt", "primary speed refitted / rebuilt",
+                        "incoherent speed refitted / rebuilt"], body), ""]
+    return lines
+
+
 def summary(path, rows, scaling, exponents, n_log_n_exponent, context, machine, all_threads):
     scenes = scenes_of(rows)
     lines = ["# bvh_bench results", ""]
@@ -566,6 +624,11 @@ def main():
         with open(os.path.join(out, "machine.txt")) as f:
             machine = f.read()
     summary(os.path.join(out, "summary.md"), rows, scaling, exponents, n_log_n_exponent, context, machine, all_threads)
+    animation = load_animation(os.path.join(out, "animate.csv"))
+    if animation:
+        plot_animation(os.path.join(out, "animation.png"), animation)
+        with open(os.path.join(out, "summary.md"), "a") as f:
+            f.write("\n".join(animation_table(animation)))
     print(f"wrote results.csv ({len(rows)} rows), scaling.csv, plots and summary.md to {out}")
 
 

@@ -58,6 +58,13 @@ if [ -x "$probe" ] && [ -x "${probe}_baseline" ]; then
         [ -f "$scenes_dir/armadillo.off" ] || break
     done
 fi
+# An animated bunny, 100 frames: refit against rebuild against Embree's refit (animate.csv).
+animate=$build/bench/bvh_animate
+if [ -x "$animate" ]; then
+    scene=${BVH_SCENES_DIR:-$here/../../shared/scenes}/stanford-bunny.off
+    [ -f "$scene" ] || scene=$here/../scenes/stanford-bunny.off
+    "$animate" "$scene" 100 128 "$out/animate.csv" | tee "$out/animate.txt"
+fi
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/machine.txt"
 echo "run time: $(( $(date +%s) - start )) s" >> "$out/machine.txt"
 
