@@ -1,5 +1,22 @@
 cmake_minimum_required(VERSION 3.16)
-project(bvh VERSION 0.1.0 LANGUAGES CXX)
+# The version is also in include/bvh/version.hpp (checked below) and CHANGELOG.md.
+project(bvh VERSION 0.2.0 LANGUAGES CXX)
+
+# project() sets PROJECT_IS_TOP_LEVEL from CMake 3.21 on; the same test for 3.16 to 3.20.
+if(CMAKE_VERSION VERSION_LESS 3.21)
+    string(COMPARE EQUAL "${CMAKE_SOURCE_DIR}" "${PROJECT_SOURCE_DIR}" PROJECT_IS_TOP_LEVEL)
+endif()
+set(BVH_IS_TOP_LEVEL ${PROJECT_IS_TOP_LEVEL})
+
+# A header that disagrees with project(VERSION) would make installed packages lie about
+# themselves: fail at configure time, where the one who bumped the version sees it.
+file(STRINGS ${PROJECT_SOURCE_DIR}/include/bvh/version.hpp bvh_version_lines
+     REGEX "^#define BVH_VERSION_(MAJOR|MINOR|PATCH) ")
+string(REGEX REPLACE "[^;]*MAJOR ([0-9]+);[^;]*MINOR ([0-9]+);[^;]*PATCH ([0-9]+)" "\\1.\\2.\\3"
+       bvh_header_version "${bvh_version_lines}")
+if(NOT bvh_header_version STREQUAL PROJECT_VERSION)
+    message(FATAL_ERROR "include/bvh/version.hpp says ${bvh_header_version}, project(VERSION) says ${PROJECT_VERSION}")
+endif()
 
 # Header-only library: the INTERFACE target carries the include path, C++17 and GLM.
 include(GNUInstallDirs)
@@ -15,25 +32,32 @@ target_include_directories(bvh INTERFACE
 target_compile_features(bvh INTERFACE cxx_std_17)
 target_link_libraries(bvh INTERFACE glm::glm Threads::Threads)
 
-include(CMakePackageConfigHelpers)
-install(TARGETS bvh EXPORT bvhTargets)
-install(DIRECTORY include/bvh DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(EXPORT bvhTargets NAMESPACE bvh:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
-configure_package_config_file(cmake/bvhConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake
-    INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
-write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bvhConfigVersion.cmake
-    COMPATIBILITY SameMinorVersion ARCH_INDEPENDENT)
-install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/bvhConfigVersion.cmake
-    DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
-
-if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
-    set(BVH_TOP_LEVEL ON)
-else()
-    set(BVH_TOP_LEVEL OFF)
+# A project that vendors bvh (add_subdirectory, FetchContent) installs its own things, not ours,
+# unless it asks; tests, bench and examples are ours to build, not a subproject's.
+option(BVH_INSTALL "Generate the install rules (headers, CMake package, pkg-config file, LICENSE)"
+       ${BVH_IS_TOP_LEVEL})
+if(BVH_INSTALL)
+    include(${PROJECT_SOURCE_DIR}/cmake/install.cmake)
 endif()
-option(BVH_BUILD_TESTS "Build the unit tests" ${BVH_TOP_LEVEL})
-option(BVH_BUILD_EXAMPLES "Build the example programs" ${BVH_TOP_LEVEL})
-option(BVH_BUILD_BENCH "Build the benchmarks" ${BVH_TOP_LEVEL})
+
+# Tests and bench need Catch2 and Google Benchmark. AUTO, the default at top level, builds
+# them where the package is found and says so where it is not, so that a plain
+# `cmake -S . -B build` needs GLM only; ON makes a missing package an error, so `make test`
+# and CI never pass by skipping. A parent's normal variable wins (hence the DEFINED guard).
+if(BVH_IS_TOP_LEVEL)
+    set(bvh_optional_default AUTO)
+else()
+    set(bvh_optional_default OFF)
+endif()
+if(NOT DEFINED BVH_BUILD_TESTS)
+    set(BVH_BUILD_TESTS ${bvh_optional_default} CACHE STRING "Build the unit tests: AUTO (if Catch2 is found), ON or OFF")
+    set_property(CACHE BVH_BUILD_TESTS PROPERTY STRINGS AUTO ON OFF)
+endif()
+if(NOT DEFINED BVH_BUILD_BENCH)
+    set(BVH_BUILD_BENCH ${bvh_optional_default} CACHE STRING "Build the benchmarks: AUTO (if Google Benchmark is found), ON or OFF")
+    set_property(CACHE BVH_BUILD_BENCH PROPERTY STRINGS AUTO ON OFF)
+endif()
+option(BVH_BUILD_EXAMPLES "Build the example programs" ${BVH_IS_TOP_LEVEL})
 option(BVH_WERROR "Treat warnings as errors" OFF)
 option(BVH_BUILD_FUZZ "Build the libFuzzer target tests/fuzz (clang only)" OFF)
 set(BVH_TEST_MATRIX "full" CACHE STRING
@@ -41,14 +65,51 @@ set(BVH_TEST_MATRIX "full" CACHE STRING
 set_property(CACHE BVH_TEST_MATRIX PROPERTY STRINGS full few)
 set(BVH_TEST_SOURCES "" CACHE STRING "Test files (test_*.cpp names) to build into bvh_tests; empty: all")
 
-if(BVH_TOP_LEVEL)
+# BVH_WITH_TESTS / BVH_WITH_BENCH: what this configuration really builds.
+set(BVH_WITH_TESTS OFF)
+if(BVH_BUILD_TESTS)
+    # Catch2 v3 where found, else Debian's v2.13 (single header with its own main).
+    find_package(Catch2 3 QUIET)
+    if(Catch2_FOUND)
+        set(BVH_CATCH_VERSION 3)
+    else()
+        find_package(Catch2 2 QUIET)
+        set(BVH_CATCH_VERSION 2)
+    endif()
+    string(TOUPPER "${BVH_BUILD_TESTS}" bvh_mode)
+    if(Catch2_FOUND)
+        set(BVH_WITH_TESTS ON)
+    elseif(bvh_mode STREQUAL "AUTO")
+        message(STATUS "bvh: Catch2 not found, the tests are not built "
+                       "(install catch2, or -DBVH_BUILD_TESTS=OFF to say so)")
+    else()
+        message(FATAL_ERROR "bvh: BVH_BUILD_TESTS is ${BVH_BUILD_TESTS} but Catch2 (v2 or v3) was not found. "
+                            "Install it (Debian: apt-get install catch2, or `make deps`), or configure with -DBVH_BUILD_TESTS=OFF.")
+    endif()
+endif()
+set(BVH_WITH_BENCH OFF)
+if(BVH_BUILD_BENCH)
+    find_package(benchmark QUIET)
+    string(TOUPPER "${BVH_BUILD_BENCH}" bvh_mode)
+    if(benchmark_FOUND)
+        set(BVH_WITH_BENCH ON)
+    elseif(bvh_mode STREQUAL "AUTO")
+        message(STATUS "bvh: Google Benchmark not found, the bench is not built "
+                       "(install libbenchmark-dev, or -DBVH_BUILD_BENCH=OFF to say so)")
+    else()
+        message(FATAL_ERROR "bvh: BVH_BUILD_BENCH is ${BVH_BUILD_BENCH} but Google Benchmark was not found. "
+                            "Install it (Debian: apt-get install libbenchmark-dev, or `make bench-deps`), or configure with -DBVH_BUILD_BENCH=OFF.")
+    endif()
+endif()
+
+if(BVH_IS_TOP_LEVEL)
     add_compile_options(-Wall -Wextra -Wpedantic)
     if(BVH_WERROR)
         add_compile_options(-Werror)
     endif()
 endif()
 
-if(BVH_BUILD_TESTS OR BVH_BUILD_BENCH OR BVH_BUILD_EXAMPLES OR BVH_BUILD_FUZZ)
+if(BVH_WITH_TESTS OR BVH_WITH_BENCH OR BVH_BUILD_EXAMPLES OR BVH_BUILD_FUZZ)
     # Internal helpers shared by tests, bench and examples (scene generators, brute-force
     # reference); not installed. Real meshes live in ../shared/scenes beside the clone.
     add_library(bvh_support INTERFACE)
@@ -58,7 +119,7 @@ if(BVH_BUILD_TESTS OR BVH_BUILD_BENCH OR BVH_BUILD_EXAMPLES OR BVH_BUILD_FUZZ)
         BVH_SCENES_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/scenes")
 endif()
 
-if(BVH_BUILD_TESTS)
+if(BVH_WITH_TESTS)
     enable_testing()
     add_subdirectory(tests)
 endif()
@@ -74,6 +135,6 @@ endif()
 if(BVH_BUILD_EXAMPLES AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/examples/CMakeLists.txt)
     add_subdirectory(examples)
 endif()
-if(BVH_BUILD_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
+if(BVH_WITH_BENCH AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/bench/CMakeLists.txt)
     add_subdirectory(bench)
 endif()

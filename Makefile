@@ -10,7 +10,7 @@ CMAKE_FLAGS ?=
 MATRIX ?= few
 BENCH ?= quick
 BENCH_ARGS ?=
-PACKAGES = cmake g++ make libglm-dev catch2 libbenchmark-dev
+PACKAGES = cmake g++ make pkgconf libglm-dev catch2 libbenchmark-dev
 BENCH_PACKAGES = libembree-dev python3-matplotlib
 FUZZ_PACKAGES = clang libclang-rt-dev
 FUZZ_SECONDS ?= 120
@@ -28,7 +28,7 @@ configure:
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
 
 test: deps
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_TEST_MATRIX=$(MATRIX) \
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_BUILD_TESTS=ON -DBVH_TEST_MATRIX=$(MATRIX) \
 	    -DBVH_BUILD_BENCH=$(if $(filter full,$(MATRIX)),ON,OFF) $(CMAKE_FLAGS)
 	cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)

@@ -37,7 +37,7 @@ target_link_libraries(bvh_view PRIVATE bvh::bvh)
 target_compile_definitions(bvh_view PRIVATE BVH_DEFAULT_SCENE="${BVH_DEFAULT_SCENE}")
 
 # End-to-end checks of the programs on tiny scenes written here (fast also under sanitizers).
-if(BVH_BUILD_TESTS)
+if(BVH_WITH_TESTS)
     set(scenes ${CMAKE_CURRENT_BINARY_DIR}/test-scenes)
     # Two tetrahedra side by side: enough for inner nodes and hits at every leaf size.
     file(WRITE ${scenes}/tetrahedra.off "OFF\n8 8 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n2 0 0\n3 0 0\n2 1 0\n2 0 1\n"

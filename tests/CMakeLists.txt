@@ -1,12 +1,4 @@
-# Catch2 v3 where found, else Debian's v2.13 (single header with its own main).
-find_package(Catch2 3 QUIET)
-if(Catch2_FOUND)
-    set(BVH_CATCH_MAIN Catch2::Catch2WithMain)
-    set(BVH_CATCH_VERSION 3)
-else()
-    find_package(Catch2 2 REQUIRED)
-    set(BVH_CATCH_VERSION 2)
-endif()
+# Catch2 was found by the top-level CMakeLists.txt (v3, else v2): BVH_CATCH_VERSION.
 include(Catch)
 
 # Every tests/test_*.cpp joins one executable; catch_discover_tests registers each case.
