@@ -44,10 +44,12 @@ target_link_libraries(bvh_header_check PRIVATE bvh::bvh)
 add_test(NAME headers_compile_alone
     COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_header_check)
 
-# A user project consumes the library after `cmake --install` and via add_subdirectory.
-foreach(mode install subdirectory)
+# A user project consumes the library the ways the README shows (install + find_package,
+# pkg-config, add_subdirectory, FetchContent), and the top-level configure without Catch2 or
+# Google Benchmark behaves as documented; see consumer/check.sh. Each takes seconds, offline.
+foreach(mode install pkgconfig subdirectory fetchcontent options)
     add_test(NAME consumer_${mode}
         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check.sh ${mode} ${PROJECT_SOURCE_DIR}
-                ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode})
-    set_tests_properties(consumer_${mode} PROPERTIES PASS_REGULAR_EXPRESSION "hit triangle 0 at t = 1")
+                ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode} ${CMAKE_CXX_COMPILER})
+    set_tests_properties(consumer_${mode} PROPERTIES SKIP_RETURN_CODE 77 LABELS packaging)
 endforeach()
