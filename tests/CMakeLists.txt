@@ -45,9 +45,10 @@ add_test(NAME headers_compile_alone
     COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_header_check)
 
 # A user project consumes the library the ways the README shows (install + find_package,
-# pkg-config, add_subdirectory, FetchContent), and the top-level configure without Catch2 or
-# Google Benchmark behaves as documented; see consumer/check.sh. Each takes seconds, offline.
-foreach(mode install pkgconfig subdirectory fetchcontent options)
+# pkg-config, add_subdirectory, FetchContent); the top-level configure without Catch2 or
+# Google Benchmark behaves as documented; the version is the same in every file that names
+# it. See consumer/check.sh; each takes seconds, offline.
+foreach(mode install pkgconfig subdirectory fetchcontent options versions)
     add_test(NAME consumer_${mode}
         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check.sh ${mode} ${PROJECT_SOURCE_DIR}
                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode} ${CMAKE_CXX_COMPILER})

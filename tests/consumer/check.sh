@@ -7,6 +7,7 @@
 #   fetchcontent  FetchContent_Declare + MakeAvailable on this source tree, the same checks
 #   options       the top-level configure without Catch2 / Google Benchmark: AUTO skips
 #                 with a message, ON is an error that names the package
+#   versions      version.hpp, project(VERSION), the vcpkg port and CHANGELOG.md agree
 # Usage: check.sh MODE SOURCE_DIR WORK_DIR [CXX]. Exit 77: skipped (no pkg-config).
 set -euo pipefail
 mode=$1 source=$2 work=$3 cxx=${4:-c++}
@@ -104,6 +105,16 @@ options)
         grep -q "$option is ON but $package" "$work/last.log" || { cat "$work/last.log"; fail "$option=ON failed for another reason"; }
         echo "$option=ON without $package: a configure error that names it"
     done
+    ;;
+versions)
+    # conanfile.py reads version.hpp itself; CMake refuses a version.hpp unlike project().
+    project_version=$(sed -n 's/^project(bvh VERSION \([0-9.]*\).*/\1/p' "$source/CMakeLists.txt")
+    port_version=$(sed -n 's/^  "version": "\(.*\)",$/\1/p' "$source/ports/bvh/vcpkg.json")
+    [ -n "$header_version" ] && [ "$project_version" = "$header_version" ] \
+        || fail "project(VERSION) is '$project_version', version.hpp '$header_version'"
+    [ "$port_version" = "$header_version" ] || fail "ports/bvh/vcpkg.json has '$port_version', version.hpp '$header_version'"
+    grep -q "^## \[$header_version\] - " "$source/CHANGELOG.md" || fail "CHANGELOG.md has no '## [$header_version] - date' section"
+    echo "version $header_version in version.hpp, CMakeLists.txt, ports/bvh/vcpkg.json and CHANGELOG.md"
     ;;
 *)
     fail "unknown mode '$mode'"
