@@ -29,8 +29,9 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake ${CMAKE_CURRENT_BINARY
     DESTINATION ${BVH_INSTALL_CMAKEDIR})
 
 # pkg-config: prefix found from the .pc file's own place (${pcfiledir}), so the installed tree
-# can be moved. GLM is required by name only where GLM ships a glm.pc (Debian does, upstream
-# GLM does not); a Requires on a missing module would make `pkg-config --cflags bvh` fail.
+# can be moved. GLM is required by name only where the build machine has a glm.pc (Debian's
+# package has one, not every GLM install does): a Requires on a missing module would make
+# `pkg-config --cflags bvh` fail. BVH_PKGCONFIG_REQUIRES overrides the guess (packagers).
 if(IS_ABSOLUTE "${BVH_INSTALL_PKGCONFIGDIR}")
     set(BVH_PC_PREFIX "${CMAKE_INSTALL_PREFIX}")
 else()
@@ -43,13 +44,18 @@ if(IS_ABSOLUTE "${CMAKE_INSTALL_INCLUDEDIR}")
 else()
     set(BVH_PC_INCLUDEDIR "\${prefix}/${CMAKE_INSTALL_INCLUDEDIR}")
 endif()
-set(BVH_PC_REQUIRES "")
-find_package(PkgConfig QUIET)
-if(PKG_CONFIG_FOUND)
-    pkg_check_modules(BVH_PC_GLM QUIET glm)
-    if(BVH_PC_GLM_FOUND)
-        set(BVH_PC_REQUIRES "glm")
+if(NOT DEFINED BVH_PKGCONFIG_REQUIRES)
+    set(bvh_pc_requires "")
+    find_package(PkgConfig QUIET)
+    if(PKG_CONFIG_FOUND)
+        pkg_check_modules(BVH_PC_GLM QUIET glm)
+        if(BVH_PC_GLM_FOUND)
+            set(bvh_pc_requires glm)
+        endif()
     endif()
+    set(BVH_PKGCONFIG_REQUIRES "${bvh_pc_requires}" CACHE STRING
+        "Requires: line of bvh.pc (default: glm where the build machine has a glm.pc)")
 endif()
+set(BVH_PC_REQUIRES "${BVH_PKGCONFIG_REQUIRES}")
 configure_file(cmake/bvh.pc.in ${CMAKE_CURRENT_BINARY_DIR}/bvh.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bvh.pc DESTINATION ${BVH_INSTALL_PKGCONFIGDIR})

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.16)
+project(test_package LANGUAGES CXX)
+find_package(bvh 0.2 REQUIRED)
+add_executable(test_package test_package.cpp)
+target_link_libraries(test_package PRIVATE bvh::bvh)
