@@ -1,4 +1,4 @@
-// The README's minimal example, compiled by the consumer test both ways.
+// tests/consumer/main.cpp: the tests build it in each way shown in Install.
 #include <bvh/bvh.hpp>
 #include <iostream>
 
