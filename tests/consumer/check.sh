@@ -69,16 +69,20 @@ pkgconfig)
     pkg-config --atleast-version=0.2 bvh || fail "pkg-config: bvh < 0.2"
     cflags=$(pkg-config --cflags bvh) libs=$(pkg-config --libs bvh)
     echo "pkg-config --cflags bvh: $cflags"
-    include_dir=$(sed -n 's/.*-I\([^ ]*\).*/\1/p' <<<"$cflags")
-    [ "$(cd "$include_dir" && pwd -P)" = "$(cd "$work/prefix/include" && pwd -P)" ] \
-        || fail "-I$include_dir is not the moved prefix's include/"
+    # One of the -I (GLM may add its own) is the moved prefix's include/, however spelled.
+    found=no
+    for flag in $cflags; do
+        [[ $flag == -I* ]] && [ -d "${flag#-I}" ] \
+            && [ "$(cd "${flag#-I}" && pwd -P)" = "$(cd "$work/prefix/include" && pwd -P)" ] && found=yes
+    done
+    [ $found = yes ] || fail "no -I of '$cflags' is the moved prefix's include/"
     mkdir -p "$work/app"
     # shellcheck disable=SC2086 # the flags are words
     quiet "$cxx" -std=c++17 $cflags "$source/tests/consumer/main.cpp" -o "$work/app/consumer" $libs
     run_consumer
     ;;
 subdirectory | fetchcontent)
-    quiet cmake -S "$source/tests/consumer" -B "$work/app" -DCMAKE_CXX_COMPILER="$cxx" -DBVH_CONSUME=$mode \
+    quiet cmake -S "$source/tests/consumer" -B "$work/app" -DCMAKE_CXX_COMPILER="$cxx" -DBVH_CONSUME="$mode" \
         -DBVH_SOURCE_DIR="$source" -DFETCHCONTENT_SOURCE_DIR_BVH="$source" \
         -DBVH_GIT_REPOSITORY="file://$source" -DFETCHCONTENT_FULLY_DISCONNECTED=ON
     ! grep -q "^BVH_INSTALL:BOOL=ON" "$work/app/CMakeCache.txt" || fail "BVH_INSTALL is ON in a subproject"
@@ -99,7 +103,7 @@ options)
     for part in "TESTS Catch2" "BENCH Google Benchmark"; do
         option=BVH_BUILD_${part%% *} package=${part#* }
         if cmake -S "$source" -B "$work/top" "${no_packages[@]}" -DBVH_BUILD_TESTS=OFF -DBVH_BUILD_BENCH=OFF \
-               -D$option=ON >"$work/last.log" 2>&1; then
+               -D"$option"=ON >"$work/last.log" 2>&1; then
             fail "$option=ON configured without $package"
         fi
         grep -q "$option is ON but $package" "$work/last.log" || { cat "$work/last.log"; fail "$option=ON failed for another reason"; }
