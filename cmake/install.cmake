@@ -11,7 +11,9 @@ set(BVH_INSTALL_PKGCONFIGDIR ${CMAKE_INSTALL_DATADIR}/pkgconfig CACHE STRING
 install(TARGETS bvh EXPORT bvhTargets)
 install(DIRECTORY include/bvh DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(EXPORT bvhTargets NAMESPACE bvh:: DESTINATION ${BVH_INSTALL_CMAKEDIR})
-install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+# Not CMAKE_INSTALL_DOCDIR: that cache entry is named after whichever project first included
+# GNUInstallDirs, the parent's when bvh is a subproject installed with it.
+install(FILES LICENSE DESTINATION ${CMAKE_INSTALL_DATAROOTDIR}/doc/bvh)
 
 configure_package_config_file(cmake/bvhConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake
     INSTALL_DESTINATION ${BVH_INSTALL_CMAKEDIR})
