@@ -1,12 +1,4 @@
-# Catch2 v3 where found, else Debian's v2.13 (single header with its own main).
-find_package(Catch2 3 QUIET)
-if(Catch2_FOUND)
-    set(BVH_CATCH_MAIN Catch2::Catch2WithMain)
-    set(BVH_CATCH_VERSION 3)
-else()
-    find_package(Catch2 2 REQUIRED)
-    set(BVH_CATCH_VERSION 2)
-endif()
+# Catch2 was found by the top-level CMakeLists.txt (v3, else v2): BVH_CATCH_VERSION.
 include(Catch)
 
 # Every tests/test_*.cpp joins one executable; catch_discover_tests registers each case.
@@ -52,10 +44,13 @@ target_link_libraries(bvh_header_check PRIVATE bvh::bvh)
 add_test(NAME headers_compile_alone
     COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_header_check)
 
-# A user project consumes the library after `cmake --install` and via add_subdirectory.
-foreach(mode install subdirectory)
+# A user project consumes the library the ways the README shows (install + find_package,
+# pkg-config, add_subdirectory, FetchContent); the top-level configure without Catch2 or
+# Google Benchmark behaves as documented; the version is the same in every file that names
+# it. See consumer/check.sh; each takes seconds, offline.
+foreach(mode install pkgconfig subdirectory fetchcontent options versions)
     add_test(NAME consumer_${mode}
         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check.sh ${mode} ${PROJECT_SOURCE_DIR}
-                ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode})
-    set_tests_properties(consumer_${mode} PROPERTIES PASS_REGULAR_EXPRESSION "hit triangle 0 at t = 1")
+                ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode} ${CMAKE_CXX_COMPILER})
+    set_tests_properties(consumer_${mode} PROPERTIES SKIP_RETURN_CODE 77 LABELS packaging)
 endforeach()
