@@ -113,7 +113,7 @@ int main(int argc, char** argv) try {
         std::fprintf(csv, "frame,refit_ms,rebuild_ms,embree_refit_ms,embree_build_ms,sah_refit,sah_rebuild,"
                           "primary_refit_mrays,primary_rebuild_mrays,primary_embree_refit_mrays,"
                           "incoherent_refit_mrays,incoherent_rebuild_mrays,incoherent_embree_refit_mrays\n");
-    std::vector<double> refit_ms, rebuild_ms, embree_refit_ms, embree_build_ms;
+    std::vector<double> refit_ms, rebuild_ms, embree_refit_ms, embree_build_ms, stats_ms;
     struct Checkpoint {
         int frame;
         double sah_ratio, primary, incoherent;  // refitted relative to rebuilt (speed)
@@ -151,7 +151,9 @@ int main(int argc, char** argv) try {
             // The same exact triangle test in both trees: the same rays hit, however fit the boxes.
             mismatches += hits_refit != hits_rebuild;
         }
-        const double sah_refit = refitted.stats().sah_cost, sah_rebuild = rebuilt->stats().sah_cost;
+        double sah_refit = 0;
+        stats_ms.push_back(1e3 * seconds([&] { sah_refit = refitted.stats().sah_cost; }));
+        const double sah_rebuild = rebuilt->stats().sah_cost;
         if (csv)
             std::fprintf(csv, "%d,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", frame, refit_ms.back(),
                          rebuild_ms.back(), embree_refit_ms.back(), embree_build_ms.back(), sah_refit, sah_rebuild,
@@ -166,7 +168,7 @@ int main(int argc, char** argv) try {
     std::printf("                        Embree: refit %.3f ms, MEDIUM build %.3f ms; our refit / Embree refit time %.2f\n",
                 median(embree_refit_ms), median(embree_build_ms), median(refit_ms) / median(embree_refit_ms));
 #endif
-    std::printf("  rest pose SAH cost %.2f\n", rest_sah);
+    std::printf("  rest pose SAH cost %.2f; stats() after a refit %.3f ms\n", rest_sah, median(stats_ms));
     for (const auto& c : checkpoints)
         std::printf("  frame %3d: SAH refitted / rebuilt %.2f; trace speed refitted / rebuilt: primary %.2f, incoherent %.2f\n",
                     c.frame, c.sah_ratio, c.primary, c.incoherent);
