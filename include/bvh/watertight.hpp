@@ -79,11 +79,16 @@ struct WatertightRay {
                   W(p2.x) - W(p0.x), W(p2.y) - W(p0.y), W(p2.z) - W(p0.z)};
         // Scaled by a power of two to unit size first: the products of subnormal differences
         // (a subnormal double scene) would underflow to zero and call every triangle degenerate.
-        W largest = 0;
-        for (const W x : e) largest = std::max(largest, std::abs(x));
-        if (!(largest > 0)) return true;
-        const W scale = std::ldexp(W(1), -std::ilogb(largest));
-        for (W& x : e) x *= scale;
+        // Float differences lie within 2^-149..2^129, so their products in double neither
+        // underflow nor overflow, and scaling would change no rounding: float skips it (two
+        // library calls per hit).
+        if constexpr (!std::is_same_v<T, float>) {
+            W largest = 0;
+            for (const W x : e) largest = std::max(largest, std::abs(x));
+            if (!(largest > 0)) return true;
+            const W scale = std::ldexp(W(1), -std::ilogb(largest));
+            for (W& x : e) x *= scale;
+        }
         return opaque(e[1] * e[5]) == opaque(e[2] * e[4]) && opaque(e[2] * e[3]) == opaque(e[0] * e[5]) &&
                opaque(e[0] * e[4]) == opaque(e[1] * e[3]);
     }
