@@ -276,13 +276,15 @@ BVH_ALWAYS_INLINE void prefetch_children(const WideNode<T, W>* nodes, const Wide
 /// `cutoff()` the largest key still worth popping, `octant()` the order to use, and
 /// `limit()` / `set_limit(t)` the ray's tmax (+inf and a no-op for tests of no ray). `leaf` is
 /// called with (first entry, count, limit) for each leaf reached: it may lower the limit, and
-/// returns true to stop; leaf.address(first entry) is prefetched. The walk returns the leaf.
+/// returns true to stop; leaf.address(first entry) is prefetched. The walk returns
+/// leaf.result() (not the leaf: a copy of its state per ray cost a pack leaf 8 % of its
+/// instructions).
 /// Test and leaf are taken by value: as locals of this (inlined) function they can stay in
 /// registers, where through references every store to the stack made g++ reload them (13 %
 /// more instructions per closest hit, and 5 % more time). Stack of WalkStack's fixed size, no
 /// recursion or allocation.
 template <Order order_by, class T, int W, class Test, class Leaf, class Counters>
-BVH_ALWAYS_INLINE Leaf walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, Counters& counters) {
+BVH_ALWAYS_INLINE auto walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, Counters& counters) {
     WalkStack<T, W> stack;
     const int octant_shift = WideNode<T, W>::order_bits * test.octant();
     int size = 0;  // a local, not a member: stores into the stack's arrays could alias it
@@ -310,12 +312,12 @@ BVH_ALWAYS_INLINE Leaf walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, C
             counters.leaf(count);
             const T before = test.limit();
             T limit = before;
-            if (leaf(index, count, limit)) return leaf;
+            if (leaf(index, count, limit)) return leaf.result();
             if (limit != before) test.set_limit(limit);
         }
     pop:
         do {
-            if (size == 0) return leaf;
+            if (size == 0) return leaf.result();
             --size;
         } while (stack.key[size] > test.cutoff());
         index = stack.index[size];
@@ -377,8 +379,13 @@ public:
         }
         return false;
     }
-    std::optional<Hit<T>> best() const { return found_ ? std::optional<Hit<T>>(best_) : std::nullopt; }
-    bool found() const { return found_; }
+    /// The nearest hit (closest hit), or whether anything was hit (any hit).
+    auto result() const {
+        if constexpr (Any)
+            return found_;
+        else
+            return found_ ? std::optional<Hit<T>>(best_) : std::nullopt;
+    }
 
 private:
     const TrianglePack<T>* packs_;
@@ -397,6 +404,7 @@ struct LeafByReference {
     BVH_ALWAYS_INLINE bool operator()(std::uint32_t first, std::uint32_t count, T& limit) {
         return leaf(first, count, limit);
     }
+    void result() const {}  // the caller reads its leaf
 };
 
 /// The entry points of this kernel set, as static members so that a caller holding the set's
@@ -413,20 +421,14 @@ struct Set {
     template <class T, int W, class Counters>
     static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
                                              const Ray<T>& ray, Counters& counters) {
-        // The leaf is held by reference: returned by value, its raw PackRay storage was copied
-        // once per ray.
-        PackLeaf<T, W, false> leaf(packs, ray);
-        walk<Order::octant>(nodes, RayTest<T, W>(ray), LeafByReference<PackLeaf<T, W, false>>{leaf}, counters);
-        return leaf.best();
+        return walk<Order::octant>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, false>(packs, ray), counters);
     }
 
     /// Children in lane order: an occlusion ray stops at any hit, so sorting would buy little.
     template <class T, int W, class Counters>
     static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
                         Counters& counters) {
-        PackLeaf<T, W, true> leaf(packs, ray);
-        walk<Order::lanes>(nodes, RayTest<T, W>(ray), LeafByReference<PackLeaf<T, W, true>>{leaf}, counters);
-        return leaf.found();
+        return walk<Order::lanes>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, true>(packs, ray), counters);
     }
 
     /// The walk for a ray with any leaf callback: `leaf(first, count, tmax)` may lower tmax
