@@ -120,8 +120,8 @@ public:
     /// Packs `triangles` (input order) for the leaves of `binary`, scaled into `frame`;
     /// `leaf_order[i].index` is the input index of leaf-order position i. Returns, for each
     /// binary node that is a leaf, its first pack, in `first_pack` (indexed by binary node).
-    template <class Refs>
-    void build(const std::vector<Triangle<T>>& triangles, const Refs& leaf_order, const std::vector<BvhNode<T>>& binary,
+    template <class Source, class Refs>
+    void build(const Source& triangles, const Refs& leaf_order, const std::vector<BvhNode<T>>& binary,
                Executor& executor, const detail::Frame<T>& frame, std::vector<std::uint32_t>& first_pack) {
         size_ = triangles.size();
         frame_ = frame;
@@ -148,7 +148,7 @@ public:
                         const std::uint32_t offset = 4 * p + std::uint32_t(lane);
                         const bool real = offset < count;
                         const std::uint32_t input = leaf_order[first + (real ? offset : 4 * p)].index;
-                        const Triangle<T>& t = triangles[input];
+                        const Triangle<T> t = triangles[input];
                         pack.set(lane, frame.identity() ? t : Triangle<T>{frame.to(t.p0), frame.to(t.p1), frame.to(t.p2)},
                                  real ? input : Pack::padding);
                     }
@@ -159,7 +159,8 @@ public:
 
     /// Writes the moved triangles (input order, as many as built) into their lanes, scaled
     /// into `frame`; the leaf order and the packs stay where they are. Allocates nothing.
-    void refit(const std::vector<Triangle<T>>& moved, Executor& executor, const detail::Frame<T>& frame) {
+    template <class Source>
+    void refit(const Source& moved, Executor& executor, const detail::Frame<T>& frame) {
         frame_ = frame;
         detail::for_each_chunk(executor, packs_.size(), std::size_t(1) << 14, [&](std::size_t begin, std::size_t end) {
             for (std::size_t p = begin; p < end; ++p) {
@@ -169,12 +170,12 @@ public:
                 if (p + ahead < end)
                     for (int lane = 0; lane < Pack::lanes; ++lane) {
                         const std::uint32_t id = packs_[p + ahead].id[lane];
-                        if (id != Pack::padding) detail::prefetch(&moved[id]);
+                        if (id != Pack::padding) detail::prefetch(address_of(moved, id));
                     }
                 Pack& pack = packs_[p];
                 for (int lane = 0; lane < Pack::lanes; ++lane) {
                     const std::uint32_t id = pack.id[lane];
-                    const Triangle<T>& t = moved[id == Pack::padding ? pack.id[0] : id];
+                    const Triangle<T> t = moved[id == Pack::padding ? pack.id[0] : id];
                     pack.set(lane, frame.identity() ? t : Triangle<T>{frame.to(t.p0), frame.to(t.p1), frame.to(t.p2)}, id);
                 }
             }
@@ -223,6 +224,11 @@ public:
     }
 
 private:
+    static const void* address_of(const std::vector<Triangle<T>>& triangles, std::size_t i) { return &triangles[i]; }
+    template <class Source>
+    static const void* address_of(const Source& source, std::size_t i) {
+        return source.address(i);
+    }
     std::pair<std::size_t, int> locate(std::size_t i) const {
         const std::size_t pack = std::size_t(std::upper_bound(first_.begin(), first_.end(), std::uint32_t(i)) - first_.begin()) - 1;
         return {pack, int(i - first_[pack])};

@@ -27,6 +27,7 @@
 #include "bvh/huge_pages.hpp"
 #include "bvh/kernels.hpp"
 #include "bvh/leaf_storage.hpp"
+#include "bvh/mesh.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
 #include "bvh/primitive.hpp"
@@ -148,6 +149,23 @@ public:
     /// thread queries the tree.
     void rebuild(std::vector<Primitive> primitives, SplitPolicy policy = {}) { build(std::move(primitives), policy); }
 
+    /// A tree over the faces of an indexed mesh, face f being primitive f, built straight from
+    /// the vertex and index buffers: no vector of triangles is made, and the tree keeps no
+    /// pointer into the mesh (its packs are its own copy). Throws std::out_of_range for a face
+    /// that names a vertex the mesh lacks, else as the constructor from triangles.
+    template <class P = Primitive, std::enable_if_t<is_packed_triangle_v<P>, int> = 0>
+    explicit Bvh(const Mesh<Scalar>& mesh, const BuildOptions& options = {}, SplitPolicy policy = {})
+        : options_(options) {
+        MeshTriangles<Scalar> faces(mesh, "bvh::Bvh");
+        build_from(faces, policy);
+    }
+    /// rebuild() from an indexed mesh (see the constructor from a mesh).
+    template <class P = Primitive, std::enable_if_t<is_packed_triangle_v<P>, int> = 0>
+    void rebuild(const Mesh<Scalar>& mesh, SplitPolicy policy = {}) {
+        MeshTriangles<Scalar> faces(mesh, "bvh::Bvh::rebuild");
+        build_from(faces, policy);
+    }
+
     /// Updates the tree after its primitives moved: `moved` holds as many primitives as the
     /// tree, in input order. Every box is recomputed bottom-up from the moved primitives; the
     /// topology and the leaf order are kept, so ids stay valid and queries agree with the moved
@@ -156,24 +174,11 @@ public:
     /// (docs/design.md, "Refit"). Throws std::invalid_argument as the constructor does, and for
     /// a wrong count, leaving the tree as it was. Runs on BuildOptions' threads; allocates
     /// nothing in proportion to the tree. Not while another thread queries the tree.
-    void refit(const std::vector<Primitive>& moved) {
-        if (moved.size() != size())
-            throw std::invalid_argument("bvh::Bvh::refit: " + std::to_string(moved.size()) +
-                                        " primitives, but the tree holds " + std::to_string(size()));
-        if (empty()) return;
-        on_executor(moved.size(), [&](Executor& executor) {
-            const Aabb<Scalar> scene = checked_bounds(moved, executor, [](std::size_t, const Aabb<Scalar>&, const Vec3<Scalar>&) {});
-            // Nothing below throws (but a throwing copy of a primitive, before any change).
-            const detail::Frame<Scalar> frame(scene);
-            if constexpr (packed)
-                storage_.refit(moved, executor, frame);
-            else
-                storage_.refit(moved, executor);
-            refit_boxes(frame, executor);
-            frame_ = frame;
-            bounds_ = scene;
-        });
-        binary_.reset();
+    void refit(const std::vector<Primitive>& moved) { refit_from(moved); }
+    /// refit() to the moved vertices of the mesh the tree was built from (the same faces).
+    template <class P = Primitive, std::enable_if_t<is_packed_triangle_v<P>, int> = 0>
+    void refit(const Mesh<Scalar>& moved) {
+        refit_from(MeshTriangles<Scalar>(moved, "bvh::Bvh::refit"));
     }
 
     std::size_t size() const { return storage_.size(); }
@@ -405,7 +410,12 @@ private:
 
     /// Builds the new tree beside the old one and swaps them at the end (nothing that can throw
     /// comes after the first member changes), so that any failure leaves the tree as it was.
-    void build(std::vector<Primitive> primitives, const SplitPolicy& policy) {
+    void build(std::vector<Primitive> primitives, const SplitPolicy& policy) { build_from(primitives, policy); }
+
+    /// build() from any source of primitives in input order: size() and operator[] (a vector,
+    /// or MeshTriangles, which makes each triangle when asked).
+    template <class Source>
+    void build_from(Source& primitives, const SplitPolicy& policy) {
         if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
             throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
                                         std::to_string(primitives.size()) + ")");
@@ -433,8 +443,8 @@ private:
 
     /// Checks every primitive's bounds and centroid (throws std::invalid_argument naming the
     /// lowest bad index) and returns the box of all; each(i, box, centroid) sees the good ones.
-    template <class Each>
-    static Aabb<Scalar> checked_bounds(const std::vector<Primitive>& primitives, Executor& executor, Each&& each) {
+    template <class Source, class Each>
+    static Aabb<Scalar> checked_bounds(const Source& primitives, Executor& executor, Each&& each) {
         Aabb<Scalar> scene;
         std::mutex scene_merge;
         // Chunks run in index order and each stops at its first bad primitive, so the error
@@ -457,7 +467,8 @@ private:
         return scene;
     }
 
-    void build_on(std::vector<Primitive>& primitives, const SplitPolicy& policy, Isa isa, Executor& executor) {
+    template <class Source>
+    void build_on(Source& primitives, const SplitPolicy& policy, Isa isa, Executor& executor) {
         detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
         const Aabb<Scalar> scene = checked_bounds(primitives, executor, [&](std::size_t i, const Aabb<Scalar>& box, const Vec3<Scalar>& centroid) {
             refs[i] = {box, centroid, std::uint32_t(i)};
@@ -487,6 +498,28 @@ private:
         frame_ = frame;
         bounds_ = scene;
         isa_ = isa;
+        binary_.reset();
+    }
+
+    /// refit() from any source of primitives in input order (a vector, a mesh's faces).
+    template <class Source>
+    void refit_from(const Source& moved) {
+        if (moved.size() != size())
+            throw std::invalid_argument("bvh::Bvh::refit: " + std::to_string(moved.size()) +
+                                        " primitives, but the tree holds " + std::to_string(size()));
+        if (empty()) return;
+        on_executor(moved.size(), [&](Executor& executor) {
+            const Aabb<Scalar> scene = checked_bounds(moved, executor, [](std::size_t, const Aabb<Scalar>&, const Vec3<Scalar>&) {});
+            // Nothing below throws (but a throwing copy of a primitive, before any change).
+            const detail::Frame<Scalar> frame(scene);
+            if constexpr (packed)
+                storage_.refit(moved, executor, frame);
+            else
+                storage_.refit(moved, executor);
+            refit_boxes(frame, executor);
+            frame_ = frame;
+            bounds_ = scene;
+        });
         binary_.reset();
     }
 
@@ -557,7 +590,8 @@ private:
 
     /// build() after validation (refs hold every primitive's bounds in `frame`, in input
     /// order), into `wide` and `storage`.
-    void build_valid(std::vector<Primitive>& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
+    template <class Source>
+    void build_valid(Source& primitives, detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
                      Executor& executor, const SplitPolicy& policy, const detail::Frame<Scalar>& frame,
                      detail::WideTree<Scalar, Width>& wide, Storage& storage) const {
         std::vector<Node> binary =
@@ -566,7 +600,8 @@ private:
         if constexpr (packed) {
             std::vector<std::uint32_t> first_pack;
             storage.build(primitives, refs, binary, executor, frame, first_pack);
-            std::vector<Primitive>().swap(primitives);  // the packs are the only copy
+            if constexpr (std::is_same_v<Source, std::vector<Primitive>>)
+                std::vector<Primitive>().swap(primitives);  // the packs are the only copy
             detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return first_pack[n]; });
         } else {
@@ -580,7 +615,8 @@ private:
     /// primitive once, and every box is recomputed from the primitives' own bounds (leaves) and
     /// the children's boxes (inner nodes), whatever the policy did to the references' boxes or
     /// handed back as the children's.
-    static void check_policy_output(const std::vector<Primitive>& primitives,
+    template <class Source>
+    static void check_policy_output(const Source& primitives,
                                     const detail::HugePageVector<PrimitiveRef<Scalar>>& refs,
                                     const detail::Frame<Scalar>& frame, std::vector<Node>& binary) {
         std::vector<bool> seen(primitives.size(), false);
