@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "bvh/build_options.hpp"
+#include "bvh/error.hpp"
 #include "bvh/executor.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
@@ -197,6 +198,7 @@ private:
         pending_.push_back({0, 0, root});
         busy_ = 0;
         arenas_.resize(threads);
+#if BVH_EXCEPTIONS
         std::vector<std::exception_ptr> failures(threads);
         const auto work = [&](std::size_t worker) {
             try {
@@ -211,6 +213,9 @@ private:
         executor.run(work);
         for (auto& failure : failures)
             if (failure) std::rethrow_exception(failure);
+#else
+        executor.run([&](std::size_t worker) { run_tasks(worker); });  // a failure aborts (error.hpp)
+#endif
         return assemble(executor);
     }
 
@@ -335,8 +340,8 @@ private:
     /// A plane split's axis indexes the centroid: anything but 0, 1, 2 is a policy's mistake.
     static void check_axis(int axis) {
         if (axis < 0 || axis > 2)
-            throw std::invalid_argument("bvh::Bvh: the split policy returned a plane on axis " + std::to_string(axis) +
-                                        " (expected 0, 1 or 2)");
+            detail::throw_error(std::invalid_argument("bvh::Bvh: the split policy returned a plane on axis " +
+                                                      std::to_string(axis) + " (expected 0, 1 or 2)"));
     }
 
     /// Partitions by (axis, position) in std::partition's order, gathering both children's

@@ -15,6 +15,8 @@
 #include <utility>
 #include <vector>
 
+#include "bvh/error.hpp"
+
 namespace bvh {
 
 /// A non-owning reference to a callable `void(std::size_t worker)`: what Executor::run takes,
@@ -57,12 +59,16 @@ class ThreadPool final : public Executor {
 public:
     explicit ThreadPool(std::size_t threads) : size_(std::max<std::size_t>(threads, 1)) {
         workers_.reserve(size_ - 1);
+#if BVH_EXCEPTIONS
         try {
             for (std::size_t w = 1; w < size_; ++w) workers_.emplace_back([this, w] { serve(w); });
         } catch (...) {
             stop();
             throw;
         }
+#else
+        for (std::size_t w = 1; w < size_; ++w) workers_.emplace_back([this, w] { serve(w); });
+#endif
     }
     ~ThreadPool() override { stop(); }
     ThreadPool(const ThreadPool&) = delete;
@@ -92,11 +98,15 @@ public:
 
 private:
     void run_one(const WorkerJob& job, std::size_t worker) {
+#if BVH_EXCEPTIONS
         try {
             job(worker);
         } catch (...) {
             failures_[worker] = std::current_exception();
         }
+#else
+        job(worker);
+#endif
     }
 
     void serve(std::size_t worker) {

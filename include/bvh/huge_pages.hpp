@@ -10,6 +10,8 @@
 #include <new>
 #include <vector>
 
+#include "bvh/error.hpp"
+
 #if defined(__linux__)
 #include <sys/mman.h>
 #endif
@@ -70,7 +72,7 @@ struct HugePageAllocator {
     }
 
     T* allocate(std::size_t count) {
-        if (count > std::size_t(-1) / sizeof(T) / 2) throw std::bad_array_new_length();
+        if (count > std::size_t(-1) / sizeof(T) / 2) detail::throw_error(std::bad_array_new_length());
         const std::size_t bytes = allocated_bytes(count);
         if (!on_huge_pages(count)) return static_cast<T*>(::operator new(bytes, std::align_val_t(alignof(T))));
         void* data = ::operator new(bytes, std::align_val_t(huge_page));

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bvh/error.hpp"
 #include "bvh/triangle.hpp"
 #include "bvh/vec3.hpp"
 
@@ -39,9 +40,9 @@ std::vector<Triangle<T>> triangles(const Mesh<T>& mesh) {
         const auto& face = mesh.faces[f];
         for (const std::uint32_t index : face) {
             if (index >= vertex_count) {
-                throw std::out_of_range("bvh::triangles: face " + std::to_string(f) + " refers to vertex " +
-                                        std::to_string(index) + " but the mesh has " +
-                                        std::to_string(vertex_count) + " vertices");
+                detail::throw_error(std::out_of_range("bvh::triangles: face " + std::to_string(f) + " refers to vertex " +
+                                                      std::to_string(index) + " but the mesh has " +
+                                                      std::to_string(vertex_count) + " vertices"));
             }
         }
         result.push_back({mesh.vertices[face[0]], mesh.vertices[face[1]], mesh.vertices[face[2]]});

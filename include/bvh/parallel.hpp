@@ -8,6 +8,7 @@
 #include <thread>
 #include <vector>
 
+#include "bvh/error.hpp"
 #include "bvh/executor.hpp"
 
 namespace bvh::detail {
@@ -26,6 +27,7 @@ void for_each_chunk(Executor& executor, std::size_t count, std::size_t min_paral
     const std::size_t pieces =
         count < min_parallel ? 1 : std::min(executor.size(), count / std::max<std::size_t>(min_parallel / 2, 1) + 1);
     if (pieces <= 1) return chunk(std::size_t(0), count);
+#if BVH_EXCEPTIONS
     std::vector<std::exception_ptr> failures(pieces);
     executor.run([&](std::size_t piece) {
         if (piece >= pieces) return;
@@ -37,6 +39,12 @@ void for_each_chunk(Executor& executor, std::size_t count, std::size_t min_paral
     });
     for (auto& failure : failures)
         if (failure) std::rethrow_exception(failure);
+#else
+    // Without exceptions the first failing piece aborts: its index need not be the lowest.
+    executor.run([&](std::size_t piece) {
+        if (piece < pieces) chunk(count * piece / pieces, count * (piece + 1) / pieces);
+    });
+#endif
 }
 
 }  // namespace bvh::detail

@@ -21,6 +21,7 @@
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
 #include "bvh/collapse.hpp"
+#include "bvh/error.hpp"
 #include "bvh/executor.hpp"
 #include "bvh/frame.hpp"
 #include "bvh/hit.hpp"
@@ -379,12 +380,12 @@ private:
     /// comes after the first member changes), so that any failure leaves the tree as it was.
     void build(std::vector<Primitive> primitives, const SplitPolicy& policy) {
         if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
-            throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
-                                        std::to_string(primitives.size()) + ")");
+            detail::throw_error(std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
+                                                      std::to_string(primitives.size()) + ")"));
         const Isa isa = resolve_isa(options_.isa);
         if (!isa_available(isa))
-            throw std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
-                                        ", but those kernels are not compiled in or this CPU cannot run them");
+            detail::throw_error(std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
+                                                      ", but those kernels are not compiled in or this CPU cannot run them"));
         // The threads are resolved here, once: every phase of the build runs on this executor.
         std::optional<ThreadPool> pool;
         SequentialExecutor sequential;
@@ -409,9 +410,11 @@ private:
                 const Aabb<Scalar> box = primitives[i].bounds();
                 const Vec3<Scalar> centroid = primitives[i].centroid();
                 if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
+                    detail::throw_error(
+                        std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound"));
                 if (box.empty())
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
+                    detail::throw_error(
+                        std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound"));
                 refs[i] = {box, centroid, std::uint32_t(i)};
                 chunk.extend(box);
             }
@@ -486,9 +489,9 @@ private:
         std::vector<bool> seen(primitives.size(), false);
         for (const auto& ref : refs) {
             if (ref.index >= primitives.size() || seen[ref.index])
-                throw std::invalid_argument("bvh::Bvh: the split policy changed the primitive references (input index " +
-                                            std::to_string(ref.index) +
-                                            (ref.index >= primitives.size() ? " is out of range)" : " appears twice)"));
+                detail::throw_error(std::invalid_argument(
+                    "bvh::Bvh: the split policy changed the primitive references (input index " + std::to_string(ref.index) +
+                    (ref.index >= primitives.size() ? " is out of range)" : " appears twice)")));
             seen[ref.index] = true;
         }
         for (std::size_t n = binary.size(); n-- > 0;) {  // children come after their parent

@@ -20,6 +20,7 @@
 #include <glm/geometric.hpp>
 
 #include "bvh/aabb.hpp"
+#include "bvh/error.hpp"
 #include "bvh/triangle.hpp"
 #include "bvh/vec3.hpp"
 
@@ -103,10 +104,10 @@ void write_off(std::ostream& out, const Sketch<T>& sketch) {
 template <class T>
 void save_off(const std::string& path, const Sketch<T>& sketch) {
     std::ofstream out(path);
-    if (!out) throw std::runtime_error(path + ": cannot open for writing");
+    if (!out) bvh::detail::throw_error(std::runtime_error(path + ": cannot open for writing"));
     write_off(out, sketch);
     out.flush();
-    if (!out) throw std::runtime_error(path + ": write failed");
+    if (!out) bvh::detail::throw_error(std::runtime_error(path + ": write failed"));
 }
 
 }  // namespace bvh::debug

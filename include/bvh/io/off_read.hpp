@@ -33,6 +33,7 @@
 #include <type_traits>
 #include <utility>
 
+#include "bvh/error.hpp"
 #include "bvh/io/off_error.hpp"
 #include "bvh/mesh.hpp"
 
@@ -324,13 +325,13 @@ private:
         return shown + "'";
     }
 
-    [[noreturn]] void fail(const std::string& reason) const { throw OffError(name_, line_, where() + reason); }
+    [[noreturn]] void fail(const std::string& reason) const { bvh::detail::throw_error(OffError(name_, line_, where() + reason)); }
 
     /// At the end of the file the cursor sits after the last line break; the error belongs
     /// to the last line that exists.
     [[noreturn]] void fail_at_end(const std::string& reason) const {
         const bool ends_with_break = end_ != begin_ && is_line_break(end_[-1]);
-        throw OffError(name_, ends_with_break && line_ > 1 ? line_ - 1 : line_, reason);
+        bvh::detail::throw_error(OffError(name_, ends_with_break && line_ > 1 ? line_ - 1 : line_, reason));
     }
 
     std::string where() const {
@@ -355,7 +356,7 @@ inline std::string read_all(std::istream& in, const std::string& name) {
     while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
         data.append(chunk, static_cast<std::size_t>(in.gcount()));
     }
-    if (in.bad()) throw OffError(name, 0, "read error");
+    if (in.bad()) bvh::detail::throw_error(OffError(name, 0, "read error"));
     return data;
 }
 
@@ -366,7 +367,7 @@ inline std::string read_all(const std::string& path) {
     };
     errno = 0;
     const std::unique_ptr<std::FILE, Closer> file(std::fopen(path.c_str(), "rb"));
-    if (!file) throw OffError(path, 0, "cannot open file: " + std::generic_category().message(errno));
+    if (!file) bvh::detail::throw_error(OffError(path, 0, "cannot open file: " + std::generic_category().message(errno)));
     std::string data;
     std::error_code size_error;
     const std::uintmax_t size = std::filesystem::file_size(path, size_error);  // fails for non-regular files
@@ -379,7 +380,7 @@ inline std::string read_all(const std::string& path) {
         data.append(chunk, got);
         used += got;
     }
-    if (std::ferror(file.get())) throw OffError(path, 0, "read error: " + std::generic_category().message(errno));
+    if (std::ferror(file.get())) bvh::detail::throw_error(OffError(path, 0, "read error: " + std::generic_category().message(errno)));
     data.resize(used);
     return data;
 }

@@ -17,6 +17,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "bvh/error.hpp"
 #include "bvh/io/off_error.hpp"
 #include "bvh/mesh.hpp"
 
@@ -62,16 +63,16 @@ void check_writable(const Mesh<T>& mesh) {
     for (std::size_t i = 0; i < mesh.vertices.size(); ++i) {
         const Vec3<T>& p = mesh.vertices[i];
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-            throw std::invalid_argument("write_off: vertex " + std::to_string(i) +
-                                        " has a non-finite coordinate, which OFF cannot hold");
+            bvh::detail::throw_error(std::invalid_argument("write_off: vertex " + std::to_string(i) +
+                                                           " has a non-finite coordinate, which OFF cannot hold"));
         }
     }
     for (std::size_t f = 0; f < mesh.faces.size(); ++f) {
         for (const std::uint32_t index : mesh.faces[f]) {
             if (index >= mesh.vertices.size()) {
-                throw std::invalid_argument("write_off: face " + std::to_string(f) + " refers to vertex " +
-                                            std::to_string(index) + " but the mesh has " +
-                                            std::to_string(mesh.vertices.size()) + " vertices");
+                bvh::detail::throw_error(std::invalid_argument("write_off: face " + std::to_string(f) + " refers to vertex " +
+                                                               std::to_string(index) + " but the mesh has " +
+                                                               std::to_string(mesh.vertices.size()) + " vertices"));
             }
         }
     }
@@ -112,7 +113,7 @@ void write_off(std::ostream& out, const Mesh<T>& mesh, const std::string& name =
         writer.flush();
     }
     out.flush();
-    if (!out) throw OffError(name, 0, "write error");
+    if (!out) bvh::detail::throw_error(OffError(name, 0, "write error"));
 }
 
 /// Saves `mesh` as an ASCII OFF file (see write_off). Throws OffError naming `path` when
@@ -121,10 +122,10 @@ template <class T>
 void save_off(const std::string& path, const Mesh<T>& mesh) {
     detail::check_writable(mesh);  // before the file is created or truncated
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    if (!out) throw OffError(path, 0, "cannot open file for writing");
+    if (!out) bvh::detail::throw_error(OffError(path, 0, "cannot open file for writing"));
     write_off(out, mesh, path);
     out.close();
-    if (!out) throw OffError(path, 0, "write error");
+    if (!out) bvh::detail::throw_error(OffError(path, 0, "write error"));
 }
 
 }  // namespace bvh::io
