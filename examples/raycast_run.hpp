@@ -11,6 +11,7 @@
 #include <iostream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include <bvh/bvh.hpp>
@@ -42,7 +43,7 @@ void run(const Options& options) {
     bvh::BuildOptions build_options;
     build_options.threads = options.threads;
     const auto build_start = std::chrono::steady_clock::now();
-    const Tree tree(triangles, build_options);  // copies: `triangles` stays indexed by Hit::primitive
+    const Tree tree(std::move(triangles), build_options);  // hits map back with tree.primitive(id)
     const double build_ms = milliseconds_since(build_start);
 
     const std::size_t threads =
@@ -60,7 +61,7 @@ void run(const Options& options) {
             : examples::Camera::parse(options.camera);
     std::cout << "camera   " << camera.to_string() << "\n";
 
-    const auto shaded = examples::render_shaded(tree, triangles, camera, options.width, options.height, threads);
+    const auto shaded = examples::render_shaded(tree, camera, options.width, options.height, threads);
     const double rays = double(options.width * options.height);
     std::cout << "render   " << options.width << "x" << options.height << " in " << shaded.seconds * 1e3
               << " ms, " << std::setprecision(2) << rays / shaded.seconds * 1e-6 << " Mrays/s, hit fraction "

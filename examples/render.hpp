@@ -61,11 +61,11 @@ struct ShadedRender {
     double seconds = 0;     ///< wall time of the pass
 };
 
-/// Shades |N.V| with the hit triangle's geometric normal. `triangles` are the tree's input,
-/// indexed by Hit::primitive.
+/// Shades |N.V| with the hit triangle's geometric normal (tree.primitive(id): Hit::primitive
+/// is an input index, not a position in the leaf-order primitives()).
 template <class Tree>
-ShadedRender render_shaded(const Tree& tree, const std::vector<bvh::Triangle<typename Tree::Scalar>>& triangles,
-                           const Camera& camera, std::size_t width, std::size_t height, std::size_t threads) {
+ShadedRender render_shaded(const Tree& tree, const Camera& camera, std::size_t width, std::size_t height,
+                           std::size_t threads) {
     using T = typename Tree::Scalar;
     ShadedRender result;
     result.image = GrayImage(width, height, background_grey);
@@ -78,7 +78,7 @@ ShadedRender render_shaded(const Tree& tree, const std::vector<bvh::Triangle<typ
                 const bvh::Ray<T> ray = camera.ray<T>(x, y, width, height);
                 if (const auto hit = tree.closest_hit(ray)) {
                     ++tile_hits;
-                    const bvh::Vec3<T> normal = triangles[hit->primitive].normal();
+                    const bvh::Vec3<T> normal = tree.primitive(hit->primitive).normal();
                     result.image.at(x, y) = shade(std::abs(double(glm::dot(normal, ray.direction))));
                 }
             }

@@ -97,3 +97,18 @@ TEMPLATE_TEST_CASE("the binary view asked for by many threads at once is made on
     }
     CHECK(sizes[0] == 2 * tree.stats().leaf_count - 1);
 }
+
+TEMPLATE_TEST_CASE("the id map asked for by many threads at once is made once", "[ids][threads]", float, double) {
+    using T = TestType;
+    const auto triangles = bvh_support::random_soup<T>(5000, 14, 1.0, 0.03);
+    const bvh::Bvh<bvh::Triangle<T>> tree(triangles);
+    std::vector<std::size_t> wrong(8);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < wrong.size(); ++i)
+        threads.emplace_back([&, i] {
+            for (std::uint32_t id = std::uint32_t(i); id < triangles.size(); id += 8)
+                wrong[i] += !test::same_primitive(tree.primitive(id), triangles[id]);
+        });
+    for (auto& t : threads) t.join();
+    for (const std::size_t w : wrong) CHECK(w == 0);
+}

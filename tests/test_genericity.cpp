@@ -112,6 +112,15 @@ TEMPLATE_TEST_CASE("a sphere primitive works with every query", "[genericity]", 
     CHECK(hits > 200);
     CHECK(wrong_closest == 0);
     CHECK(wrong_any == 0);
+    // primitive(id) maps an id back to the input sphere; the leaf-order view does not.
+    std::size_t wrong_lookup = 0, leaf_order_differs = 0;
+    for (std::uint32_t id = 0; id < spheres.size(); ++id) {
+        wrong_lookup += !test::same_primitive(tree.primitive(id), spheres[id]);
+        leaf_order_differs += !test::same_primitive(tree.leaf_primitives()[id], spheres[id]);
+    }
+    CHECK(wrong_lookup == 0);
+    CHECK(leaf_order_differs > spheres.size() / 2);
+    CHECK(&tree.primitive(tree.original_index(7)) == &tree.leaf_primitives()[7]);  // a reference, no copy
     std::size_t wrong_queries = 0;
     for (const auto& region : bvh_support::random_boxes(box, 200, 5)) {
         std::vector<std::uint32_t> found, expected;

@@ -160,6 +160,20 @@ public:
     View view() const { return View(*this); }
     const Pack* packs() const { return packs_.data(); }
     std::size_t pack_count() const { return packs_.size(); }
+    /// For each input id, the pack holding it (its lane is found among the pack's four ids).
+    std::vector<std::uint32_t> locations() const {
+        std::vector<std::uint32_t> pack_of(size_);
+        for (std::size_t p = 0; p < packs_.size(); ++p)
+            for (int lane = 0; lane < Pack::lanes; ++lane)
+                if (packs_[p].id[lane] != Pack::padding) pack_of[packs_[p].id[lane]] = std::uint32_t(p);
+        return pack_of;
+    }
+    /// The triangle of input id `id`, held by pack `pack` (from locations()).
+    Triangle<T> at_location(std::uint32_t pack, std::uint32_t id) const {
+        int lane = 0;
+        while (lane + 1 < Pack::lanes && packs_[pack].id[lane] != id) ++lane;
+        return triangle(pack, lane);
+    }
     /// Input index of the triangle at leaf-order position i.
     std::uint32_t original_index(std::size_t i) const {
         const auto [pack, lane] = locate(i);
@@ -240,6 +254,14 @@ public:
     std::size_t size() const { return primitives_.size(); }
     const std::vector<Primitive>& view() const { return primitives_; }
     std::uint32_t original_index(std::size_t i) const { return ids_[i]; }
+    /// For each input id, its leaf-order position.
+    std::vector<std::uint32_t> locations() const {
+        std::vector<std::uint32_t> position(ids_.size());
+        for (std::size_t i = 0; i < ids_.size(); ++i) position[ids_[i]] = std::uint32_t(i);
+        return position;
+    }
+    /// The primitive of input id `id`, at leaf-order position `position` (from locations()).
+    const Primitive& at_location(std::uint32_t position, std::uint32_t /*id*/) const { return primitives_[position]; }
     template <class F>
     bool for_each_in_leaf(std::uint32_t first, std::uint32_t count, F&& f) const {
         for (std::uint32_t i = first, last = first + count; i < last; ++i)

@@ -5,7 +5,6 @@
 /// wide nodes; leaf_storage.hpp: triangle packs or primitives in leaf order) and the walk
 /// (kernels.hpp), plus input validation and the binary view.
 
-#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -27,6 +26,7 @@
 #include "bvh/hit.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/kernels.hpp"
+#include "bvh/lazy_vector.hpp"
 #include "bvh/leaf_storage.hpp"
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
@@ -45,66 +45,6 @@ namespace bvh {
 /// incoherent and shadow rays trace 20-52 % faster in float, 3-13 % in double.
 template <class T>
 inline constexpr int default_width = 8;
-
-namespace detail {
-
-/// The binary view of a tree, made from the traversal layout on first use; thread-safe.
-template <class T>
-class BinaryViewCache {
-public:
-    BinaryViewCache() = default;
-    BinaryViewCache(const BinaryViewCache& other) { copy_from(other); }
-    BinaryViewCache& operator=(const BinaryViewCache& other) {
-        if (this != &other) {
-            reset();
-            copy_from(other);
-        }
-        return *this;
-    }
-    BinaryViewCache(BinaryViewCache&& other) noexcept { take(other); }
-    BinaryViewCache& operator=(BinaryViewCache&& other) noexcept {
-        if (this != &other) take(other);
-        return *this;
-    }
-
-    template <class Make>
-    const std::vector<BvhNode<T>>& get(Make&& make) const {
-        if (!ready_.load(std::memory_order_acquire)) {
-            const std::lock_guard<std::mutex> lock(mutex_);
-            if (!ready_.load(std::memory_order_relaxed)) {
-                nodes_ = make();
-                ready_.store(true, std::memory_order_release);
-            }
-        }
-        return nodes_;
-    }
-    /// The view if made, else nullptr.
-    const std::vector<BvhNode<T>>* made() const { return ready_.load(std::memory_order_acquire) ? &nodes_ : nullptr; }
-    /// Drops the view (not while other threads read the tree).
-    void reset() {
-        std::vector<BvhNode<T>>().swap(nodes_);
-        ready_.store(false, std::memory_order_release);
-    }
-    std::size_t memory_bytes() const { return made() ? nodes_.capacity() * sizeof(BvhNode<T>) : 0; }
-
-private:
-    void copy_from(const BinaryViewCache& other) {
-        if (const auto* nodes = other.made()) {
-            nodes_ = *nodes;
-            ready_.store(true, std::memory_order_release);
-        }
-    }
-    void take(BinaryViewCache& other) {
-        nodes_ = std::move(other.nodes_);
-        ready_.store(other.ready_.load(std::memory_order_acquire), std::memory_order_release);
-        other.reset();
-    }
-    mutable std::mutex mutex_;
-    mutable std::atomic<bool> ready_{false};
-    mutable std::vector<BvhNode<T>> nodes_;
-};
-
-}  // namespace detail
 
 /// A BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see split/split.hpp),
 /// with at most `MaxLeafTriangles` primitives per leaf, traversed through nodes of `Width`
@@ -160,11 +100,29 @@ public:
     const std::vector<Node>& nodes() const {
         return binary_.get([&] { return detail::materialize_binary(wide_, frame_); });
     }
-    /// The primitives in leaf order: leaf `n` of nodes() holds primitives()[n.index, n.index +
-    /// n.count). For triangles a read-only view of the packs (elements by value), else the
-    /// stored std::vector.
+    /// The primitive of input index `id`: the one Hit::primitive and the visitors' ids name.
+    /// For triangles a Triangle by value (read from its pack), else a reference into the
+    /// tree's storage. O(1) through a map from ids to storage, made on the first call rather
+    /// than at build, so that trees whose users keep their own per-id data pay nothing for it
+    /// (4 bytes per primitive, counted in stats().memory_bytes; thread-safe like nodes()).
+    /// Throws std::out_of_range when id >= size().
+    decltype(auto) primitive(std::uint32_t id) const {
+        if (id >= size())
+            detail::throw_error(std::out_of_range("bvh::Bvh::primitive: id " + std::to_string(id) + " of a tree of " +
+                                                  std::to_string(size()) + " primitives"));
+        const std::vector<std::uint32_t>& locations = locations_.get([&] { return storage_.locations(); });
+        return storage_.at_location(locations[id], id);
+    }
+    /// The primitives in leaf order, not input order: leaf `n` of nodes() holds
+    /// leaf_primitives()[n.index, n.index + n.count), and leaf_primitives()[i] is the primitive
+    /// of input index original_index(i). To look up a hit, use primitive(hit->primitive).
+    /// For triangles a read-only view of the packs (elements by value), else the stored
+    /// std::vector.
+    decltype(auto) leaf_primitives() const { return storage_.view(); }
+    /// The same leaf-order view as leaf_primitives() (indexing it with an input id such as
+    /// Hit::primitive gives the wrong primitive: use primitive(id)).
     decltype(auto) primitives() const { return storage_.view(); }
-    /// Input index of primitives()[leaf_order_index].
+    /// Input index of leaf_primitives()[leaf_order_index].
     std::uint32_t original_index(std::size_t leaf_order_index) const { return storage_.original_index(leaf_order_index); }
     const BuildOptions& options() const { return options_; }
     /// The kernel set the queries run (resolved from BuildOptions::isa).
@@ -330,7 +288,7 @@ public:
         Stats s = compute_stats(binary ? *binary : made, options_);
         s.traversal_node_count = wide_.nodes.size();
         s.traversal_width = std::size_t(Width);
-        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes();
+        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes() + locations_.memory_bytes();
         return s;
     }
 
@@ -447,6 +405,7 @@ private:
         bounds_ = scene;
         isa_ = isa;
         binary_.reset();
+        locations_.reset();
     }
 
     /// Loops over fewer items than this (validation) stay on one thread.
@@ -510,7 +469,8 @@ private:
     detail::WideTree<Scalar, Width> wide_;
     Storage storage_;
     Aabb<Scalar> bounds_{};
-    detail::BinaryViewCache<Scalar> binary_;
+    detail::LazyVector<Node> binary_;
+    detail::LazyVector<std::uint32_t> locations_;  ///< input id -> place in storage_ (see primitive())
     detail::Frame<Scalar> frame_;
     BuildOptions options_;
     Isa isa_ = resolve_isa(Isa::automatic);
