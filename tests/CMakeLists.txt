@@ -59,3 +59,33 @@ foreach(mode install subdirectory)
                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode})
     set_tests_properties(consumer_${mode} PROPERTIES PASS_REGULAR_EXPRESSION "hit triangle 0 at t = 1")
 endforeach()
+
+# Misuse must fail to compile with a static_assert that says what is missing, and nothing
+# from deep inside the walk: each case of compile_fail/diagnostics.cpp is built on its own.
+set(BVH_DIAGNOSTICS
+    "1|closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect"
+    "2|closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect"
+    "3|Bvh::traverse: the visitor must be callable as visitor\\(const Primitive&, std::uint32_t id, Ray<Scalar>& ray\\)"
+    "4|Bvh::query: the callback must be callable as f\\(const Primitive&, std::uint32_t id\\)"
+    "5|Bvh::query: the callback must be callable as f\\(const Primitive&, std::uint32_t id\\) and return void or bool"
+    "6|Bvh::traverse_nodes: the visitor needs 'Scalar cutoff\\(\\) const'")
+set(BVH_BUILD_DIR_TESTS headers_compile_alone)
+foreach(entry ${BVH_DIAGNOSTICS})
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 case)
+    list(GET parts 1 expected)
+    add_library(bvh_diagnostic_${case} OBJECT EXCLUDE_FROM_ALL compile_fail/diagnostics.cpp)
+    target_link_libraries(bvh_diagnostic_${case} PRIVATE bvh::bvh)
+    target_compile_definitions(bvh_diagnostic_${case} PRIVATE BVH_DIAGNOSTIC=${case})
+    add_test(NAME diagnostic_${case}
+        COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_diagnostic_${case})
+    set_tests_properties(diagnostic_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${expected}"
+        FAIL_REGULAR_EXPRESSION "no member named|no match for call|no matching function|no type named")
+    list(APPEND BVH_BUILD_DIR_TESTS diagnostic_${case})
+endforeach()
+# The case that must compile: the same file with every call well-formed.
+add_library(bvh_diagnostic_0 OBJECT compile_fail/diagnostics.cpp)
+target_link_libraries(bvh_diagnostic_0 PRIVATE bvh::bvh)
+target_compile_definitions(bvh_diagnostic_0 PRIVATE BVH_DIAGNOSTIC=0)
+# Tests that run the build tool in this build tree must not run at the same time.
+set_tests_properties(${BVH_BUILD_DIR_TESTS} PROPERTIES RESOURCE_LOCK bvh_build_tree)

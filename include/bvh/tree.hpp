@@ -19,6 +19,7 @@
 #include "bvh/aabb.hpp"
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
+#include "bvh/callbacks.hpp"
 #include "bvh/collapse.hpp"
 #include "bvh/error.hpp"
 #include "bvh/executor.hpp"
@@ -144,8 +145,95 @@ public:
     /// 2^32, scaled by 2^frame_exponent() (frame.hpp).
     /// Uses a fixed stack and no recursion or allocation. The root's own box is not tested:
     /// the walk starts with its children.
+    /// The visitor may be a temporary.
     template <class NodeVisitor>
     void traverse_nodes(NodeVisitor&& visitor) const {
+        using V = std::remove_reference_t<NodeVisitor>;
+        constexpr bool wide = detail::has_enter_wide<V, TraversalNode, Scalar>::value;
+        constexpr bool enter = wide || detail::has_node_enter<V, Scalar>::value;
+        constexpr bool cutoff = detail::has_node_cutoff<V, Scalar>::value;
+        constexpr bool leaf_call = detail::has_node_leaf<V, Primitive>::value;
+        static_assert(enter, "Bvh::traverse_nodes: the visitor needs 'bool enter(const Aabb<Scalar>& box, Scalar& key)' "
+                             "(or 'unsigned enter_wide(const TraversalNode&, Scalar* keys)')");
+        static_assert(cutoff, "Bvh::traverse_nodes: the visitor needs 'Scalar cutoff() const'");
+        static_assert(leaf_call, "Bvh::traverse_nodes: the visitor needs 'bool leaf(const Primitive&, std::uint32_t id)'");
+        if constexpr (enter && cutoff && leaf_call) walk_nodes(visitor);
+    }
+
+    /// Walks the primitives whose boxes `ray` reaches, the children of each traversal node in
+    /// the order the ray enters their boxes (nearest first), calling
+    /// visitor(const Primitive&, std::uint32_t id, Ray<Scalar>& ray) -> bool for each. The
+    /// visitor may shorten ray.tmax (later boxes beyond it are skipped) and returns true to
+    /// stop. An invalid ray (see is_valid) visits nothing.
+    template <class Visitor>
+    void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
+        constexpr bool callable = detail::is_ray_visitor_v<std::remove_reference_t<Visitor>, Primitive>;
+        static_assert(callable, "Bvh::traverse: the visitor must be callable as visitor(const Primitive&, std::uint32_t id, "
+                                "Ray<Scalar>& ray) and return bool (true stops the walk)");
+        if constexpr (callable) walk_ray(ray, visitor);
+    }
+
+    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
+    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
+        detail::NoCounters counters;
+        return closest_hit(ray, counters);
+    }
+
+    /// True when anything is hit with t in [ray.tmin, ray.tmax]; stops at the first hit found.
+    bool any_hit(const Ray<Scalar>& ray) const {
+        detail::NoCounters counters;
+        return any_hit(ray, counters);
+    }
+
+    /// closest_hit() with the walk's work counted into `counters` (debug/traversal_cost.hpp).
+    template <class Counters>
+    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "Bvh::closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' "
+                      "on the primitive (primitive.hpp)");
+        if constexpr (is_ray_intersectable_v<Primitive>) return closest_hit_checked(ray, counters);
+        else return std::nullopt;
+    }
+
+    /// any_hit() with the walk's work counted into `counters`.
+    template <class Counters>
+    bool any_hit(const Ray<Scalar>& ray, Counters& counters) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "Bvh::closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' "
+                      "on the primitive (primitive.hpp)");
+        if constexpr (is_ray_intersectable_v<Primitive>) return any_hit_checked(ray, counters);
+        else return false;
+    }
+
+    /// Calls f(const Primitive&, std::uint32_t id) for every primitive whose bounds overlap the
+    /// closed box `region`; f returns void, or bool where true stops the query.
+    template <class F>
+    void query(const Aabb<Scalar>& region, F&& f) const {
+        constexpr bool callable = detail::is_region_callback<std::remove_reference_t<F>, Primitive>();
+        static_assert(callable, "Bvh::query: the callback must be callable as f(const Primitive&, std::uint32_t id) and "
+                                "return void or bool (true stops the query)");
+        if constexpr (callable) walk_region(region, f);
+    }
+
+    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) of the binary tree,
+    /// and the memory the tree holds.
+    Stats stats() const {
+        const std::vector<Node>* binary = binary_.made();
+        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_, frame_);
+        Stats s = compute_stats(binary ? *binary : made, options_);
+        s.traversal_node_count = wide_.nodes.size();
+        s.traversal_width = std::size_t(Width);
+        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes() + locations_.memory_bytes();
+        return s;
+    }
+
+private:
+    using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
+
+    // The bodies of the public queries, instantiated only once their static_asserts hold, so a
+    // misuse reports the assertion and not an error from inside the walk.
+    template <class NodeVisitor>
+    void walk_nodes(NodeVisitor& visitor) const {
         if (wide_.nodes.empty()) return;
         struct Leaf {
             const Storage& storage;
@@ -173,13 +261,8 @@ public:
         }
     }
 
-    /// Walks the primitives whose boxes `ray` reaches, the children of each traversal node in
-    /// the order the ray enters their boxes (nearest first), calling
-    /// visitor(const Primitive&, std::uint32_t id, Ray<Scalar>& ray) -> bool for each. The
-    /// visitor may shorten ray.tmax (later boxes beyond it are skipped) and returns true to
-    /// stop. An invalid ray (see is_valid) visits nothing.
     template <class Visitor>
-    void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
+    void walk_ray(const Ray<Scalar>& ray, Visitor& visitor) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return;
         struct Leaf {
             const Storage& storage;
@@ -204,24 +287,8 @@ public:
         });
     }
 
-    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
-    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
-        detail::NoCounters counters;
-        return closest_hit(ray, counters);
-    }
-
-    /// True when anything is hit with t in [ray.tmin, ray.tmax]; stops at the first hit found.
-    bool any_hit(const Ray<Scalar>& ray) const {
-        detail::NoCounters counters;
-        return any_hit(ray, counters);
-    }
-
-    /// closest_hit() with the walk's work counted into `counters` (debug/traversal_cost.hpp).
     template <class Counters>
-    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
-        static_assert(is_ray_intersectable_v<Primitive>,
-                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
+    std::optional<Hit<Scalar>> closest_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
             const auto framed = in_frame(ray);
@@ -236,12 +303,8 @@ public:
         }
     }
 
-    /// any_hit() with the walk's work counted into `counters`.
     template <class Counters>
-    bool any_hit(const Ray<Scalar>& ray, Counters& counters) const {
-        static_assert(is_ray_intersectable_v<Primitive>,
-                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
+    bool any_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return false;
         if constexpr (packed) {
             const auto framed = in_frame(ray);
@@ -254,10 +317,8 @@ public:
         }
     }
 
-    /// Calls f(const Primitive&, std::uint32_t id) for every primitive whose bounds overlap the
-    /// closed box `region`; f returns void, or bool where true stops the query.
     template <class F>
-    void query(const Aabb<Scalar>& region, F&& f) const {
+    void walk_region(const Aabb<Scalar>& region, F& f) const {
         if (wide_.nodes.empty()) return;
         struct Leaf {
             const Storage& storage;
@@ -279,21 +340,6 @@ public:
         const Aabb<Scalar> framed = frame_.identity() ? region : frame_.to_outward(region);
         detail::with_kernels(isa_, [&](auto kernels) { decltype(kernels)::walk_region(wide_.nodes.data(), framed, leaf); });
     }
-
-    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) of the binary tree,
-    /// and the memory the tree holds.
-    Stats stats() const {
-        const std::vector<Node>* binary = binary_.made();
-        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_, frame_);
-        Stats s = compute_stats(binary ? *binary : made, options_);
-        s.traversal_node_count = wide_.nodes.size();
-        s.traversal_width = std::size_t(Width);
-        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes() + locations_.memory_bytes();
-        return s;
-    }
-
-private:
-    using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
 
     /// `ray` in the layout's frame (the same ray for scenes of ordinary size).
     typename detail::Frame<Scalar>::FramedRay in_frame(const Ray<Scalar>& ray) const {
