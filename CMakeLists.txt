@@ -6,9 +6,30 @@ include(GNUInstallDirs)
 find_package(glm REQUIRED)
 find_package(Threads REQUIRED)
 
+if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
+    set(BVH_TOP_LEVEL ON)
+else()
+    set(BVH_TOP_LEVEL OFF)
+endif()
+# A project that adds this one (add_subdirectory, FetchContent) gets the headers as system
+# headers, so its own warning flags do not report our code; an installed package's imported
+# target is a system include anyway. This project's tests see them as ordinary headers:
+# tests/strict/consumer.cpp keeps them clean under strict warnings.
+if(BVH_TOP_LEVEL)
+    set(BVH_SYSTEM_INCLUDES_DEFAULT OFF)
+else()
+    set(BVH_SYSTEM_INCLUDES_DEFAULT ON)
+endif()
+option(BVH_SYSTEM_INCLUDES "Consumers see bvh's include directory as a system include" ${BVH_SYSTEM_INCLUDES_DEFAULT})
+if(BVH_SYSTEM_INCLUDES)
+    set(BVH_INCLUDE_KIND SYSTEM)
+else()
+    set(BVH_INCLUDE_KIND "")
+endif()
+
 add_library(bvh INTERFACE)
 add_library(bvh::bvh ALIAS bvh)
-target_include_directories(bvh INTERFACE
+target_include_directories(bvh ${BVH_INCLUDE_KIND} INTERFACE
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 # Consumers inherit cxx_std_17 (CXX_STANDARD on an INTERFACE target would not propagate).
@@ -26,11 +47,6 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/bvhConfigVersion.cm
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/bvhConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/bvhConfigVersion.cmake
     DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/bvh)
 
-if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
-    set(BVH_TOP_LEVEL ON)
-else()
-    set(BVH_TOP_LEVEL OFF)
-endif()
 option(BVH_BUILD_TESTS "Build the unit tests" ${BVH_TOP_LEVEL})
 option(BVH_BUILD_EXAMPLES "Build the example programs" ${BVH_TOP_LEVEL})
 option(BVH_BUILD_BENCH "Build the benchmarks" ${BVH_TOP_LEVEL})

@@ -25,8 +25,8 @@ namespace bvh::detail {
 /// shape as preorder bits from bit 0 (1: a binary inner node inside the treelet, 0: a child).
 template <int W>
 struct Treelet {
-    std::array<std::uint32_t, W> child{};
-    int size = 0;
+    std::array<std::uint32_t, std::size_t(W)> child{};
+    std::size_t size = 0;
     std::uint16_t shape = 0;
     int shape_bits = 0;
 };
@@ -39,6 +39,9 @@ struct Treelet {
 /// pack of 4 primitives, a wide node one test for all its boxes.
 template <class T, int W>
 class SahGrouping {
+    static constexpr std::size_t lanes = std::size_t(W);
+    using Costs = std::array<float, lanes>;
+
 public:
     SahGrouping(const std::vector<BvhNode<T>>& binary, double node_cost, double leaf_cost, std::size_t leaf_block)
         : binary_(binary), cost_(binary.size()), choice_(binary.size()), own_split_(binary.size()) {
@@ -49,31 +52,31 @@ public:
         for (std::size_t n = binary.size(); n-- > 0;) {
             const BvhNode<T>& node = binary[n];
             const double area = double(normalised_half_area(node.bounds, unit));
-            std::array<float, W>& c = cost_[n];
+            Costs& c = cost_[n];
             if (node.is_leaf()) {
                 c.fill(float(leaf_cost * area * double((node.count + leaf_block - 1) / leaf_block)));
                 continue;
             }
-            const std::array<float, W>& left = cost_[node.index];
-            const std::array<float, W>& right = cost_[node.index + 1];
-            std::array<float, W> spread{};  // spread[j - 1]: both children within j slots, j >= 2
-            std::array<std::uint8_t, W> split{};
-            for (int j = 2; j <= W; ++j) {
+            const Costs& left = cost_[node.index];
+            const Costs& right = cost_[node.index + 1];
+            Costs spread{};  // spread[j - 1]: both children within j slots, j >= 2
+            std::array<std::uint8_t, lanes> split{};
+            for (std::size_t j = 2; j <= lanes; ++j) {
                 float best = std::numeric_limits<float>::infinity();
-                for (int k = 1; k < j; ++k) {
+                for (std::size_t k = 1; k < j; ++k) {
                     const float v = left[k - 1] + right[j - k - 1];
                     if (v < best) best = v, split[j - 1] = std::uint8_t(k);
                 }
                 spread[j - 1] = best;
             }
-            c[0] = float(node_cost * area) + spread[W - 1];  // a wide node of its own
+            c[0] = float(node_cost * area) + spread[lanes - 1];  // a wide node of its own
             choice_[n][0] = 0;
-            for (int i = 2; i <= W; ++i) {
+            for (std::size_t i = 2; i <= lanes; ++i) {
                 const bool spread_wins = spread[i - 1] < c[i - 2];
                 c[i - 1] = spread_wins ? spread[i - 1] : c[i - 2];
                 choice_[n][i - 1] = spread_wins ? split[i - 1] : 0;
             }
-            own_split_[n] = split[W - 1];
+            own_split_[n] = split[lanes - 1];
         }
     }
 
@@ -81,16 +84,16 @@ public:
     Treelet<W> treelet(std::uint32_t n) const {
         Treelet<W> t;
         add_bit(t, 1);
-        const int k = own_split_[n];
+        const std::size_t k = own_split_[n];
         expand(binary_[n].index, k, t);
-        expand(binary_[n].index + 1, W - k, t);
+        expand(binary_[n].index + 1, lanes - k, t);
         return t;
     }
 
 private:
     static void add_bit(Treelet<W>& t, int bit) { t.shape |= std::uint16_t(bit << t.shape_bits++); }
 
-    void expand(std::uint32_t n, int slots, Treelet<W>& t) const {
+    void expand(std::uint32_t n, std::size_t slots, Treelet<W>& t) const {
         while (slots > 1 && choice_[n][slots - 1] == 0) --slots;
         if (slots == 1 || binary_[n].is_leaf()) {
             add_bit(t, 0);
@@ -98,15 +101,15 @@ private:
             return;
         }
         add_bit(t, 1);
-        const int k = choice_[n][slots - 1];
+        const std::size_t k = choice_[n][slots - 1];
         expand(binary_[n].index, k, t);
         expand(binary_[n].index + 1, slots - k, t);
     }
 
     const std::vector<BvhNode<T>>& binary_;
-    std::vector<std::array<float, W>> cost_;
+    std::vector<Costs> cost_;
     /// For i >= 2 slots: 0 when i - 1 are as good, else the slots given to the left child.
-    std::vector<std::array<std::uint8_t, W>> choice_;
+    std::vector<std::array<std::uint8_t, lanes>> choice_;
     std::vector<std::uint8_t> own_split_;  ///< slots of the left child when n is a wide node of its own
 };
 
@@ -117,8 +120,9 @@ private:
 template <class T, int W>
 void set_octant_orders(WideNode<T, W>& node) {
     constexpr int bits = WideNode<T, W>::order_bits;
+    constexpr std::size_t lanes = std::size_t(W);
     int used = 0;
-    double cx[W], cy[W], cz[W];
+    double cx[lanes], cy[lanes], cz[lanes];
     for (int lane = 0; lane < W; ++lane) {
         node.meta[lane] &= 0xff000000u;
         used += node.used(lane);
@@ -129,8 +133,8 @@ void set_octant_orders(WideNode<T, W>& node) {
     }
     // Used lanes come first (the collapse fills them in order); unused ones stay last.
     for (int octant = 0; octant < 4; ++octant) {
-        double key[W];
-        int order[W];
+        double key[lanes];
+        int order[lanes];
         for (int lane = 0; lane < W; ++lane) {
             order[lane] = lane;
             if (lane >= used) continue;
@@ -188,7 +192,7 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
     // Built in a growing vector, then copied to an exact allocation: one copy of ~4 bytes per
     // triangle costs less than working out the count first (a second pass over the treelets).
     std::vector<WideNode<T, W>> nodes;
-    nodes.reserve(binary.size() / (W > 2 ? 2 * W - 4 : 1) + 1);
+    nodes.reserve(binary.size() / std::size_t(W > 2 ? 2 * W - 4 : 1) + 1);
     struct Pending {
         std::uint32_t wide, binary;
     };
@@ -201,11 +205,11 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
         const Treelet<W> t = grouping.treelet(p.binary);
         WideNode<T, W> node;
         node.clear();
-        std::array<Pending, W> inner;
-        int inner_count = 0;
-        for (int lane = 0; lane < t.size; ++lane) {
+        std::array<Pending, std::size_t(W)> inner;
+        std::size_t inner_count = 0;
+        for (std::size_t lane = 0; lane < t.size; ++lane) {
             const BvhNode<T>& child = binary[t.child[lane]];
-            node.set_box(lane, child.bounds);
+            node.set_box(int(lane), child.bounds);
             if (child.is_leaf()) {
                 node.index[lane] = leaf_index(t.child[lane]);
                 node.meta[lane] = child.count << 24;
@@ -219,7 +223,7 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
         set_octant_orders(node);
         nodes[p.wide] = node;
         out.shapes[p.wide] = t.shape;
-        for (int i = inner_count; i-- > 0;) stack.push_back(inner[i]);
+        for (std::size_t i = inner_count; i-- > 0;) stack.push_back(inner[i]);
     }
     reserve_huge(out.nodes, nodes.size(), true);
     out.nodes.assign(nodes.begin(), nodes.end());
@@ -233,7 +237,7 @@ template <class T, int W>
 std::vector<BvhNode<T>> materialize_binary(const WideTree<T, W>& tree, const Frame<T>& frame = {}) {
     std::vector<BvhNode<T>> out;
     if (tree.nodes.empty()) return out;
-    out.reserve(2 * tree.nodes.size() * W);
+    out.reserve(2 * tree.nodes.size() * std::size_t(W));
     std::uint32_t next_leaf_first = 0;
     struct Cursor {
         std::uint32_t wide;
@@ -243,7 +247,7 @@ std::vector<BvhNode<T>> materialize_binary(const WideTree<T, W>& tree, const Fra
     // child is `lane`) into out[slot]; returns its box. Recursion as deep as the binary tree.
     const auto emit = [&](auto& self, Cursor& c, std::size_t slot) -> Aabb<T> {
         const WideNode<T, W>& node = tree.nodes[c.wide];
-        const bool inner = tree.shapes[c.wide] >> c.bit++ & 1u;
+        const bool inner = (unsigned(tree.shapes[c.wide]) >> c.bit++ & 1u) != 0;
         if (inner) {
             const std::uint32_t first = std::uint32_t(out.size());
             out.emplace_back();

@@ -36,7 +36,7 @@ constexpr T robust_max(T a, T b) {
 template <class T>
 constexpr T gamma_bound(int n) {
     constexpr T unit_roundoff = std::numeric_limits<T>::epsilon() / 2;
-    return (n * unit_roundoff) / (1 - n * unit_roundoff);
+    return (T(n) * unit_roundoff) / (1 - T(n) * unit_roundoff);
 }
 
 /// True when every component is finite (neither NaN nor infinite).

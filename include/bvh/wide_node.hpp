@@ -24,16 +24,17 @@ struct alignas(64) WideNode {
     static constexpr int order_bits = W == 8 ? 3 : W == 4 ? 2 : 1;
     /// Leaf counts live in the top byte of meta: leaves hold at most this many primitives.
     static constexpr std::uint32_t max_leaf_count = 255;
+    static constexpr std::size_t lanes = std::size_t(W);
 
-    T lo_x[W], hi_x[W], lo_y[W], hi_y[W], lo_z[W], hi_z[W];
+    T lo_x[lanes], hi_x[lanes], lo_y[lanes], hi_y[lanes], lo_z[lanes], hi_z[lanes];
     /// Inner child: index of its node. Leaf child: its first entry in the leaf storage (a
     /// triangle pack, or a primitive in leaf order).
-    std::uint32_t index[W];
+    std::uint32_t index[lanes];
     /// Bits 0..23: for each ray octant o (bit a set: direction negative along axis a), the
     /// lane of the child that comes (lane)-th in that octant's near-to-far order, order_bits
     /// per octant (entry of lane i at bits [order_bits * o, order_bits * (o + 1)) of meta[i]).
     /// Bits 24..31: the number of primitives of a leaf child, 0 for an inner or unused lane.
-    std::uint32_t meta[W];
+    std::uint32_t meta[lanes];
 
     static constexpr std::uint32_t count_of(std::uint32_t meta_word) { return meta_word >> 24; }
     std::uint32_t count(int lane) const { return count_of(meta[lane]); }

@@ -174,9 +174,9 @@ struct PackRay {
 template <class T, int W>
 struct WalkStack {
     static constexpr int capacity = 64 * (W - 1) + W;
-    std::uint32_t index[capacity];
-    std::uint32_t meta[capacity];
-    T key[capacity];
+    std::uint32_t index[std::size_t(capacity)];
+    std::uint32_t meta[std::size_t(capacity)];
+    T key[std::size_t(capacity)];
 };
 
 /// Lanes of the set bits of an 8-bit mask, highest first, 3 bits each: the push order.
@@ -229,9 +229,9 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
         return;
     }
 #endif
-    alignas(64) T key[W];
+    alignas(64) T key[std::size_t(W)];
     store(key, keys);
-    int lanes[W];  // visiting order
+    int lanes[std::size_t(W)];  // visiting order
     int n = 0;
     for (int position = 0; position < W; ++position) {
         const int lane = order_by == Order::octant ? int(node.meta[position] >> octant_shift) & (W - 1) : position;
@@ -455,7 +455,7 @@ struct Set {
         struct Test {
             Visitor& visitor;
             BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
-                alignas(64) T key[W];
+                alignas(64) T key[std::size_t(W)];
                 unsigned hits = 0;
                 if constexpr (has_enter_wide<Visitor, WideNode<T, W>, T>::value) {
                     for (int lane = 0; lane < W; ++lane) key[lane] = std::numeric_limits<T>::infinity();

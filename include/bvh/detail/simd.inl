@@ -12,7 +12,7 @@ struct vec;
 
 template <class T, int N>
 struct vec {
-    T v[N];
+    T v[std::size_t(N)];
 };
 template <int N>
 struct mask {

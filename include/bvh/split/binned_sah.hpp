@@ -93,9 +93,9 @@ private:
             std::int32_t b[4];
             bins_of(ref, b);
             const LaneBox<T> box(ref.bounds);
-            for (int axis = 0; axis < 3; ++axis) {
-                set.boxes[axis][b[axis]].extend(box);
-                ++set.counts[axis][b[axis]];
+            for (std::size_t axis = 0; axis < 3; ++axis) {
+                set.boxes[axis][std::size_t(b[axis])].extend(box);
+                ++set.counts[axis][std::size_t(b[axis])];
             }
         };
         BinSet<T, B> bins;
@@ -122,15 +122,15 @@ private:
             LaneBox<T> right;
             std::size_t right_count = 0;
             for (std::size_t i = B - 1; i > 0; --i) {
-                right.extend(bins.boxes[axis][i]);
-                right_count += bins.counts[axis][i];
+                right.extend(bins.boxes[std::size_t(axis)][i]);
+                right_count += bins.counts[std::size_t(axis)][i];
                 right_weighted[i - 1] = sah.half_area(right) * sah.blocks(right_count);
             }
             LaneBox<T> left;
             std::size_t left_count = 0;
             for (std::size_t i = 0; i + 1 < B; ++i) {
-                left.extend(bins.boxes[axis][i]);
-                left_count += bins.counts[axis][i];
+                left.extend(bins.boxes[std::size_t(axis)][i]);
+                left_count += bins.counts[std::size_t(axis)][i];
                 if (left_count == 0 || left_count == task.size()) continue;
                 const double weighted = sah.half_area(left) * sah.blocks(left_count) + right_weighted[i];
                 if (weighted < best_weighted) {
@@ -146,12 +146,12 @@ private:
         // of their bins; their centroid boxes are gathered by the partition.
         ChildBounds<T> left, right;
         LaneBox<T> left_box, right_box;
-        for (std::size_t i = 0; i < B; ++i) (i <= best_bin ? left_box : right_box).extend(bins.boxes[best_axis][i]);
+        for (std::size_t i = 0; i < B; ++i) (i <= best_bin ? left_box : right_box).extend(bins.boxes[std::size_t(best_axis)][i]);
         left.bounds = left_box.aabb();
         right.bounds = right_box.aabb();
         detail::SideBoxes<T> centroids;
-        const PrimitiveRef<T>* middle = detail::block_partition(task.begin, task.end, centroids, [&](const PrimitiveRef<T>& ref) {
-            return bin_of(ref, best_axis) <= best_bin;
+        const PrimitiveRef<T>* middle = detail::block_partition(task.begin, task.end, centroids, [&](const PrimitiveRef<T>& r) {
+            return bin_of(r, best_axis) <= best_bin;
         });
         left.centroid_bounds = centroids.left().aabb();
         right.centroid_bounds = centroids.right().aabb();
@@ -165,7 +165,7 @@ private:
         std::array<std::array<LaneBox<T>, B>, 3> boxes{};
         std::array<std::array<std::uint32_t, B>, 3> counts{};
         void merge(const BinSet& other) {
-            for (int axis = 0; axis < 3; ++axis)
+            for (std::size_t axis = 0; axis < 3; ++axis)
                 for (std::size_t i = 0; i < B; ++i) {
                     boxes[axis][i].extend(other.boxes[axis][i]);
                     counts[axis][i] += other.counts[axis][i];

@@ -146,9 +146,11 @@ private:
     /// largest word) that g++ vectorises.
     template <std::size_t Capacity, class T>
     static void rank_sort(const PrimitiveRef<T>* refs, std::size_t n, int axis, std::uint32_t* sorted) {
-        std::size_t i = 1;  // a child comes in its parent's order along the parent's axis
-        while (i < n && sortable_bits(refs[i - 1].centroid[axis]) <= sortable_bits(refs[i].centroid[axis])) ++i;
-        if (i >= n) {
+        std::size_t in_order = 1;  // a child comes in its parent's order along the parent's axis
+        while (in_order < n &&
+               sortable_bits(refs[in_order - 1].centroid[axis]) <= sortable_bits(refs[in_order].centroid[axis]))
+            ++in_order;
+        if (in_order >= n) {
             for (std::size_t k = 0; k < n; ++k) sorted[k] = std::uint32_t(k);
             return;
         }
