@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <array>
+#include <charconv>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
@@ -685,4 +686,53 @@ TEST_CASE("OFF: load speed of a generated multi-million-triangle file", "[.][off
                            << save_seconds << " s, load (best of 3) " << best << " s wall, " << best_cpu << " s CPU = "
                            << best / millions << " s (wall) per million triangles, " << megabytes / best << " MB/s");
     std::filesystem::remove(path);
+}
+
+TEST_CASE("OFF: the portable from_chars reads what std::from_chars reads", "[off][from_chars]") {
+    // The fallback for standard libraries without floating-point from_chars (libc++ 14) must
+    // accept the same text and give the same bits. Where std::from_chars exists it is the
+    // reference; everywhere, shortest to_chars output must read back exactly.
+    std::vector<std::string> texts = {"1", "1.5", "-2e-3", ".5", "5.", ".", "-", "", "e5", "1e", "1e+", "1e-",
+                                      "1e+5x", "+1", " 1", "0x10", "inf", "-inf", "INF", "Infinity", "infinit",
+                                      "nan", "nan(12_a)", "nan(", "1e39", "1e-39", "1e-46", "1e309", "1e-310",
+                                      "1e-330", "1e5000", "1e-5000", "3.4028235e38", "3.4028236e38", "1.4e-45",
+                                      "7e-46", "123456789012345678901234567890", "1..2", "-.e1", "00012", "1,5",
+                                      "4.9406564584124654e-324", "2.4703282292062327e-324", "1#c", "2\r\n"};
+    std::mt19937_64 engine(5);
+    for (int i = 0; i < 20000; ++i) {
+        const std::uint64_t bits = engine();
+        double d;
+        std::memcpy(&d, &bits, sizeof d);
+        char text[64];
+        std::snprintf(text, sizeof text, i % 3 == 0 ? "%.17g" : i % 3 == 1 ? "%.9g" : "%.3e", d);
+        texts.push_back(text);
+    }
+    std::size_t differ = 0, round_trip = 0;
+    const auto compare = [&](auto zero, const std::string& text) {
+        using F = decltype(zero);
+        F ours = F(7);
+        const char* first = text.data();
+        const auto mine = bvh::io::detail::from_chars_portable(first, first + text.size(), ours);
+#if BVH_HAVE_FLOAT_FROM_CHARS
+        F reference = F(7);
+        const auto theirs = std::from_chars(first, first + text.size(), reference);
+        const bool same_value = std::isnan(ours) ? std::isnan(reference) : same_bits(ours, reference);
+        if (mine.ptr != theirs.ptr || mine.ec != theirs.ec || !same_value) {
+            if (differ++ < 5) UNSCOPED_INFO("'" << text << "' differs for " << sizeof(F) << "-byte floats");
+        }
+#endif
+        if (mine.ec == std::errc() && std::isfinite(ours)) {
+            char shortest[64];
+            const auto written = std::to_chars(shortest, shortest + sizeof shortest, ours);
+            F back = F(7);
+            const auto read = bvh::io::detail::from_chars_portable(shortest, written.ptr, back);
+            round_trip += read.ec != std::errc() || read.ptr != written.ptr || !same_bits(back, ours);
+        }
+    };
+    for (const auto& text : texts) {
+        compare(0.0f, text);
+        compare(0.0, text);
+    }
+    CHECK(differ == 0);
+    CHECK(round_trip == 0);
 }

@@ -5,7 +5,7 @@
 ///
 /// Every tree runs one kernel set, chosen when it is built (BuildOptions::isa):
 ///   - `scalar`: portable C++, no intrinsics (also what -DBVH_NO_SIMD gives everywhere);
-///   - `sse2`: x86-64's baseline (MSVC: _M_X64);
+///   - `sse2`: x86-64's baseline (MSVC: _M_X64), compiled on x86-64 only;
 ///   - `avx2`: AVX2 (the traversal uses no fused multiply-add: see opaque()).
 /// The kernels the compiler's flags allow are compiled as usual. On x86-64 with GCC or Clang,
 /// the AVX2 kernels are compiled as well when the flags do not include AVX2 (per-function
@@ -31,8 +31,16 @@
 #define BVH_UNLIKELY(x) (x)
 #endif
 
-#if defined(__x86_64__) || defined(_M_X64)
+#if defined(__x86_64__) || defined(_M_X64) || defined(_M_AMD64)
 #define BVH_X86_64 1
+#endif
+// SSE2 in the compiler's flags: GCC and Clang say __SSE2__; MSVC says nothing on x64 (where
+// SSE2 is the baseline) and _M_IX86_FP >= 2 with /arch:SSE2 on 32-bit x86. MSVC defines
+// __AVX2__ with /arch:AVX2 (and has no __FMA__: it never contracts without /fp:contract).
+#if defined(__SSE2__) || defined(BVH_X86_64) || (defined(_M_IX86_FP) && _M_IX86_FP >= 2)
+#define BVH_FLAGS_SSE2 1
+#else
+#define BVH_FLAGS_SSE2 0
 #endif
 
 // Kernel levels, lowest first. BVH_BASELINE_LEVEL: the best one the compiler's flags allow.
@@ -43,7 +51,7 @@
 #define BVH_BASELINE_LEVEL BVH_LEVEL_SCALAR
 #elif defined(__AVX2__) && (defined(__FMA__) || defined(_MSC_VER))
 #define BVH_BASELINE_LEVEL BVH_LEVEL_AVX2
-#elif defined(__SSE2__) || defined(BVH_X86_64)
+#elif BVH_FLAGS_SSE2
 #define BVH_BASELINE_LEVEL BVH_LEVEL_SSE2
 #else
 #define BVH_BASELINE_LEVEL BVH_LEVEL_SCALAR
@@ -112,11 +120,9 @@ inline bool isa_available(Isa isa) {
 inline Isa resolve_isa(Isa requested) {
     if (requested != Isa::automatic) return requested;
     if (isa_available(Isa::avx2)) return Isa::avx2;
-#if BVH_BASELINE_LEVEL >= BVH_LEVEL_SSE2
-    return Isa::sse2;
-#else
+    // Not the baseline level: on 32-bit x86 with SSE2 flags the SSE2 kernels are not compiled.
+    if (isa_available(Isa::sse2)) return Isa::sse2;
     return Isa::scalar;
-#endif
 }
 
 namespace detail {

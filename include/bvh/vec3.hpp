@@ -14,9 +14,12 @@
 
 namespace bvh {
 
-/// A 3-vector of scalar `T` (`float` or `double`); all geometry is expressed in it.
+/// A 3-vector of scalar `T` (`float` or `double`); all geometry is expressed in it. Packed
+/// (three scalars, 12 bytes for float), which is glm::vec<3, T> itself unless the program
+/// defines GLM_FORCE_DEFAULT_ALIGNED_GENTYPES: then glm::vec3 is 16 bytes and converts to
+/// and from this type implicitly, and the tree's layouts keep their sizes.
 template <class T>
-using Vec3 = glm::vec<3, T, glm::defaultp>;
+using Vec3 = glm::vec<3, T, glm::packed_highp>;
 
 /// Minimum that returns `b` when `a` is NaN. Put the value that may be NaN first: the
 /// slab test relies on this to ignore 0 * inf = NaN from rays lying in a box's face plane.

@@ -12,9 +12,10 @@
 /// ST/4/n variants and binary OFF, which this reader does not implement.
 ///
 /// The whole file is read into memory and parsed with `std::from_chars` over the bounded
-/// buffer: no per-number iostream, no strtod on unterminated text. Nothing is reserved from
-/// a count beyond what the remaining bytes could hold, so a lying header cannot exhaust
-/// memory; a mesh is returned only when the whole file parsed.
+/// buffer: no per-number iostream, no strtod on unterminated text (where the standard library
+/// lacks from_chars for floating point, io/from_chars.hpp reads the same numbers). Nothing is
+/// reserved from a count beyond what the remaining bytes could hold, so a lying header
+/// cannot exhaust memory; a mesh is returned only when the whole file parsed.
 
 #include <array>
 #include <charconv>
@@ -34,6 +35,7 @@
 #include <utility>
 
 #include "bvh/error.hpp"
+#include "bvh/io/from_chars.hpp"
 #include "bvh/io/off_error.hpp"
 #include "bvh/mesh.hpp"
 
@@ -244,7 +246,7 @@ private:
     F read_real(const char* what) {
         const char* first = skip_plus(pos_);
         F value{};
-        auto [last, error] = std::from_chars(first, end_, value);
+        auto [last, error] = from_chars_real(first, end_, value);
         if (error == std::errc::result_out_of_range && is_delimiter(last)) {
             value = narrow_out_of_range<F>(first, last, what);
         } else if (error != std::errc() || !is_delimiter(last)) {
@@ -261,7 +263,7 @@ private:
     template <class F>
     F narrow_out_of_range(const char* first, const char* last, const char* what) {
         long double wide = 0;
-        const auto [wide_last, wide_error] = std::from_chars(first, last, wide);
+        const auto [wide_last, wide_error] = from_chars_real(first, last, wide);
         if (wide_error == std::errc() && wide_last == last &&
             std::fabs(wide) <= static_cast<long double>(std::numeric_limits<F>::max())) {
             return static_cast<F>(wide);
