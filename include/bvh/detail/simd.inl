@@ -116,7 +116,9 @@ struct mask_f2 {
     __m128 v;
 };
 BVH_ALWAYS_INLINE vec<float, 2> load(const float* p, vec<float, 2>*) {
-    return {_mm_castpd_ps(_mm_load_sd(reinterpret_cast<const double*>(p)))};
+    // movq through __m128i, which may alias floats: a double load of float storage broke
+    // strict aliasing (g++ 12 -O3 then saw the node's planes as uninitialized).
+    return {_mm_castsi128_ps(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p)))};
 }
 BVH_ALWAYS_INLINE vec<float, 2> splat(float x, vec<float, 2>*) { return {_mm_set1_ps(x)}; }
 BVH_ALWAYS_INLINE void store(float* p, vec<float, 2> a) { _mm_storel_pi(reinterpret_cast<__m64*>(p), a.v); }
