@@ -60,6 +60,29 @@ foreach(mode install subdirectory)
     set_tests_properties(consumer_${mode} PROPERTIES PASS_REGULAR_EXPRESSION "hit triangle 0 at t = 1")
 endforeach()
 
+# A user's program over every public header, with strict warnings and -Werror: our headers
+# must be clean, so here (unlike for outside users) their directory is not a system one.
+# Built again without exceptions, without SIMD and with GLM's aligned vec3 (at -O1, to keep
+# the suite quick); each variant runs its own brute-force checks.
+set(BVH_STRICT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Werror)
+function(bvh_strict_consumer name)
+    add_executable(${name} strict/consumer.cpp)
+    target_link_libraries(${name} PRIVATE bvh::bvh)
+    target_compile_options(${name} PRIVATE ${BVH_STRICT_WARNINGS} ${ARGN})
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION " 0 failures")
+endfunction()
+bvh_strict_consumer(bvh_strict_consumer)
+bvh_strict_consumer(bvh_no_exceptions -O1 -fno-exceptions)
+bvh_strict_consumer(bvh_no_simd -O1 -DBVH_NO_SIMD)
+bvh_strict_consumer(bvh_glm_aligned -O1 -DGLM_FORCE_DEFAULT_ALIGNED_GENTYPES -DGLM_FORCE_INTRINSICS)
+# Rejected input: an exception, or without exceptions the message and an abort.
+set(BVH_REJECT_MESSAGE "bvh::Bvh: primitive 3 has a non-finite bound")
+add_test(NAME bvh_strict_consumer_reject COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:bvh_strict_consumer>
+    "-DMESSAGE=${BVH_REJECT_MESSAGE}" -DABORT=OFF -P ${CMAKE_CURRENT_SOURCE_DIR}/strict/expect_reject.cmake)
+add_test(NAME bvh_no_exceptions_reject COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:bvh_no_exceptions>
+    "-DMESSAGE=${BVH_REJECT_MESSAGE}" -DABORT=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/strict/expect_reject.cmake)
+
 # Misuse must fail to compile with a static_assert that says what is missing, and nothing
 # from deep inside the walk: each case of compile_fail/diagnostics.cpp is built on its own.
 set(BVH_DIAGNOSTICS
