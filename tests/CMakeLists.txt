@@ -31,8 +31,10 @@ elseif(NOT BVH_TEST_MATRIX STREQUAL "full")
 endif()
 target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Catch2 v2's main pulls in <regex>, where g++ 12 at -O1 warns maybe-uninitialized inside
-# libstdc++ (not our code); keep -Werror for everything else.
-set_source_files_properties(catch_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+# libstdc++ (not our code); keep -Werror for everything else. (clang has no such warning.)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(catch_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
 # A broken builder can loop instead of crashing: fail such a case after 5 minutes.
 catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 
@@ -62,9 +64,14 @@ endforeach()
 
 # A user's program over every public header, with strict warnings and -Werror: our headers
 # must be clean, so here (unlike for outside users) their directory is not a system one.
-# Built again without exceptions, without SIMD and with GLM's aligned vec3 (at -O1, to keep
-# the suite quick); each variant runs its own brute-force checks.
+# Built again without exceptions, without SIMD and with GLM's aligned vec3 (in optimised
+# builds at -O1, to keep the suite quick); each variant runs its own brute-force checks.
 set(BVH_STRICT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Werror)
+if(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+    set(BVH_VARIANT_OPTIMISATION -O1)
+else()
+    set(BVH_VARIANT_OPTIMISATION "")
+endif()
 function(bvh_strict_consumer name)
     add_executable(${name} strict/consumer.cpp)
     target_link_libraries(${name} PRIVATE bvh::bvh)
@@ -73,9 +80,9 @@ function(bvh_strict_consumer name)
     set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION " 0 failures")
 endfunction()
 bvh_strict_consumer(bvh_strict_consumer)
-bvh_strict_consumer(bvh_no_exceptions -O1 -fno-exceptions)
-bvh_strict_consumer(bvh_no_simd -O1 -DBVH_NO_SIMD)
-bvh_strict_consumer(bvh_glm_aligned -O1 -DGLM_FORCE_DEFAULT_ALIGNED_GENTYPES -DGLM_FORCE_INTRINSICS)
+bvh_strict_consumer(bvh_no_exceptions ${BVH_VARIANT_OPTIMISATION} -fno-exceptions)
+bvh_strict_consumer(bvh_no_simd ${BVH_VARIANT_OPTIMISATION} -DBVH_NO_SIMD)
+bvh_strict_consumer(bvh_glm_aligned ${BVH_VARIANT_OPTIMISATION} -DGLM_FORCE_DEFAULT_ALIGNED_GENTYPES -DGLM_FORCE_INTRINSICS)
 # Rejected input: an exception, or without exceptions the message and an abort.
 set(BVH_REJECT_MESSAGE "bvh::Bvh: primitive 3 has a non-finite bound")
 add_test(NAME bvh_strict_consumer_reject COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:bvh_strict_consumer>
