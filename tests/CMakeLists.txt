@@ -23,8 +23,10 @@ elseif(NOT BVH_TEST_MATRIX STREQUAL "full")
 endif()
 target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 # Catch2 v2's main pulls in <regex>, where g++ 12 at -O1 warns maybe-uninitialized inside
-# libstdc++ (not our code); keep -Werror for everything else.
-set_source_files_properties(catch_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+# libstdc++ (not our code); keep -Werror for everything else. (clang has no such warning.)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    set_source_files_properties(catch_main.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)
+endif()
 # A broken builder can loop instead of crashing: fail such a case after 5 minutes.
 catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 
@@ -54,3 +56,61 @@ foreach(mode install pkgconfig subdirectory fetchcontent options versions)
                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode} ${CMAKE_CXX_COMPILER})
     set_tests_properties(consumer_${mode} PROPERTIES SKIP_RETURN_CODE 77 LABELS packaging)
 endforeach()
+
+# A user's program over every public header, with strict warnings and -Werror: our headers
+# must be clean, so here (unlike for outside users) their directory is not a system one.
+# Built again without exceptions, without SIMD and with GLM's aligned vec3 (in optimised
+# builds at -O1, to keep the suite quick); each variant runs its own brute-force checks.
+set(BVH_STRICT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Werror)
+if(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+    set(BVH_VARIANT_OPTIMISATION -O1)
+else()
+    set(BVH_VARIANT_OPTIMISATION "")
+endif()
+function(bvh_strict_consumer name)
+    add_executable(${name} strict/consumer.cpp)
+    target_link_libraries(${name} PRIVATE bvh::bvh)
+    target_compile_options(${name} PRIVATE ${BVH_STRICT_WARNINGS} ${ARGN})
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION " 0 failures")
+endfunction()
+bvh_strict_consumer(bvh_strict_consumer)
+bvh_strict_consumer(bvh_no_exceptions ${BVH_VARIANT_OPTIMISATION} -fno-exceptions)
+bvh_strict_consumer(bvh_no_simd ${BVH_VARIANT_OPTIMISATION} -DBVH_NO_SIMD)
+bvh_strict_consumer(bvh_glm_aligned ${BVH_VARIANT_OPTIMISATION} -DGLM_FORCE_DEFAULT_ALIGNED_GENTYPES -DGLM_FORCE_INTRINSICS)
+# Rejected input: an exception, or without exceptions the message and an abort.
+set(BVH_REJECT_MESSAGE "bvh::Bvh: primitive 3 has a non-finite bound")
+add_test(NAME bvh_strict_consumer_reject COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:bvh_strict_consumer>
+    "-DMESSAGE=${BVH_REJECT_MESSAGE}" -DABORT=OFF -P ${CMAKE_CURRENT_SOURCE_DIR}/strict/expect_reject.cmake)
+add_test(NAME bvh_no_exceptions_reject COMMAND ${CMAKE_COMMAND} -DPROGRAM=$<TARGET_FILE:bvh_no_exceptions>
+    "-DMESSAGE=${BVH_REJECT_MESSAGE}" -DABORT=ON -P ${CMAKE_CURRENT_SOURCE_DIR}/strict/expect_reject.cmake)
+
+# Misuse must fail to compile with a static_assert that says what is missing, and nothing
+# from deep inside the walk: each case of compile_fail/diagnostics.cpp is built on its own.
+set(BVH_DIAGNOSTICS
+    "1|closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect"
+    "2|closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect"
+    "3|Bvh::traverse: the visitor must be callable as visitor\\(const Primitive&, std::uint32_t id, Ray<Scalar>& ray\\)"
+    "4|Bvh::query: the callback must be callable as f\\(const Primitive&, std::uint32_t id\\)"
+    "5|Bvh::query: the callback must be callable as f\\(const Primitive&, std::uint32_t id\\) and return void or bool"
+    "6|Bvh::traverse_nodes: the visitor needs 'Scalar cutoff\\(\\) const'")
+set(BVH_BUILD_DIR_TESTS headers_compile_alone)
+foreach(entry ${BVH_DIAGNOSTICS})
+    string(REPLACE "|" ";" parts "${entry}")
+    list(GET parts 0 case)
+    list(GET parts 1 expected)
+    add_library(bvh_diagnostic_${case} OBJECT EXCLUDE_FROM_ALL compile_fail/diagnostics.cpp)
+    target_link_libraries(bvh_diagnostic_${case} PRIVATE bvh::bvh)
+    target_compile_definitions(bvh_diagnostic_${case} PRIVATE BVH_DIAGNOSTIC=${case})
+    add_test(NAME diagnostic_${case}
+        COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_diagnostic_${case})
+    set_tests_properties(diagnostic_${case} PROPERTIES PASS_REGULAR_EXPRESSION "${expected}"
+        FAIL_REGULAR_EXPRESSION "no member named|no match for call|no matching function|no type named")
+    list(APPEND BVH_BUILD_DIR_TESTS diagnostic_${case})
+endforeach()
+# The case that must compile: the same file with every call well-formed.
+add_library(bvh_diagnostic_0 OBJECT compile_fail/diagnostics.cpp)
+target_link_libraries(bvh_diagnostic_0 PRIVATE bvh::bvh)
+target_compile_definitions(bvh_diagnostic_0 PRIVATE BVH_DIAGNOSTIC=0)
+# Tests that run the build tool in this build tree must not run at the same time.
+set_tests_properties(${BVH_BUILD_DIR_TESTS} PROPERTIES RESOURCE_LOCK bvh_build_tree)

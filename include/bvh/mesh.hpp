@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "bvh/error.hpp"
 #include "bvh/triangle.hpp"
 #include "bvh/vec3.hpp"
 
@@ -37,9 +38,9 @@ void check_face_indices(const Mesh<T>& mesh, const char* who) {
     for (std::size_t f = 0; f < mesh.faces.size(); ++f)
         for (const std::uint32_t index : mesh.faces[f])
             if (index >= vertex_count)
-                throw std::out_of_range(std::string(who) + ": face " + std::to_string(f) + " refers to vertex " +
-                                        std::to_string(index) + " but the mesh has " +
-                                        std::to_string(vertex_count) + " vertices");
+                throw_error(std::out_of_range(std::string(who) + ": face " + std::to_string(f) + " refers to vertex " +
+                                              std::to_string(index) + " but the mesh has " +
+                                              std::to_string(vertex_count) + " vertices"));
 }
 
 }  // namespace detail

@@ -5,7 +5,6 @@
 /// wide nodes; leaf_storage.hpp: triangle packs or primitives in leaf order) and the walk
 /// (kernels.hpp), plus input validation and the binary view.
 
-#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <limits>
@@ -20,12 +19,15 @@
 #include "bvh/aabb.hpp"
 #include "bvh/build_options.hpp"
 #include "bvh/builder.hpp"
+#include "bvh/callbacks.hpp"
 #include "bvh/collapse.hpp"
+#include "bvh/error.hpp"
 #include "bvh/executor.hpp"
 #include "bvh/frame.hpp"
 #include "bvh/hit.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/kernels.hpp"
+#include "bvh/lazy_vector.hpp"
 #include "bvh/leaf_storage.hpp"
 #include "bvh/mesh.hpp"
 #include "bvh/node.hpp"
@@ -45,66 +47,6 @@ namespace bvh {
 /// incoherent and shadow rays trace 20-52 % faster in float, 3-13 % in double.
 template <class T>
 inline constexpr int default_width = 8;
-
-namespace detail {
-
-/// The binary view of a tree, made from the traversal layout on first use; thread-safe.
-template <class T>
-class BinaryViewCache {
-public:
-    BinaryViewCache() = default;
-    BinaryViewCache(const BinaryViewCache& other) { copy_from(other); }
-    BinaryViewCache& operator=(const BinaryViewCache& other) {
-        if (this != &other) {
-            reset();
-            copy_from(other);
-        }
-        return *this;
-    }
-    BinaryViewCache(BinaryViewCache&& other) noexcept { take(other); }
-    BinaryViewCache& operator=(BinaryViewCache&& other) noexcept {
-        if (this != &other) take(other);
-        return *this;
-    }
-
-    template <class Make>
-    const std::vector<BvhNode<T>>& get(Make&& make) const {
-        if (!ready_.load(std::memory_order_acquire)) {
-            const std::lock_guard<std::mutex> lock(mutex_);
-            if (!ready_.load(std::memory_order_relaxed)) {
-                nodes_ = make();
-                ready_.store(true, std::memory_order_release);
-            }
-        }
-        return nodes_;
-    }
-    /// The view if made, else nullptr.
-    const std::vector<BvhNode<T>>* made() const { return ready_.load(std::memory_order_acquire) ? &nodes_ : nullptr; }
-    /// Drops the view (not while other threads read the tree).
-    void reset() {
-        std::vector<BvhNode<T>>().swap(nodes_);
-        ready_.store(false, std::memory_order_release);
-    }
-    std::size_t memory_bytes() const { return made() ? nodes_.capacity() * sizeof(BvhNode<T>) : 0; }
-
-private:
-    void copy_from(const BinaryViewCache& other) {
-        if (const auto* nodes = other.made()) {
-            nodes_ = *nodes;
-            ready_.store(true, std::memory_order_release);
-        }
-    }
-    void take(BinaryViewCache& other) {
-        nodes_ = std::move(other.nodes_);
-        ready_.store(other.ready_.load(std::memory_order_acquire), std::memory_order_release);
-        other.reset();
-    }
-    mutable std::mutex mutex_;
-    mutable std::atomic<bool> ready_{false};
-    mutable std::vector<BvhNode<T>> nodes_;
-};
-
-}  // namespace detail
 
 /// A BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see split/split.hpp),
 /// with at most `MaxLeafTriangles` primitives per leaf, traversed through nodes of `Width`
@@ -192,11 +134,29 @@ public:
     const std::vector<Node>& nodes() const {
         return binary_.get([&] { return detail::materialize_binary(wide_, frame_); });
     }
-    /// The primitives in leaf order: leaf `n` of nodes() holds primitives()[n.index, n.index +
-    /// n.count). For triangles a read-only view of the packs (elements by value), else the
-    /// stored std::vector.
+    /// The primitive of input index `id`: the one Hit::primitive and the visitors' ids name.
+    /// For triangles a Triangle by value (read from its pack), else a reference into the
+    /// tree's storage. O(1) through a map from ids to storage, made on the first call rather
+    /// than at build, so that trees whose users keep their own per-id data pay nothing for it
+    /// (4 bytes per primitive, counted in stats().memory_bytes; thread-safe like nodes()).
+    /// Throws std::out_of_range when id >= size().
+    decltype(auto) primitive(std::uint32_t id) const {
+        if (id >= size())
+            detail::throw_error(std::out_of_range("bvh::Bvh::primitive: id " + std::to_string(id) + " of a tree of " +
+                                                  std::to_string(size()) + " primitives"));
+        const std::vector<std::uint32_t>& locations = locations_.get([&] { return storage_.locations(); });
+        return storage_.at_location(locations[id], id);
+    }
+    /// The primitives in leaf order, not input order: leaf `n` of nodes() holds
+    /// leaf_primitives()[n.index, n.index + n.count), and leaf_primitives()[i] is the primitive
+    /// of input index original_index(i). To look up a hit, use primitive(hit->primitive).
+    /// For triangles a read-only view of the packs (elements by value), else the stored
+    /// std::vector.
+    decltype(auto) leaf_primitives() const { return storage_.view(); }
+    /// The same leaf-order view as leaf_primitives() (indexing it with an input id such as
+    /// Hit::primitive gives the wrong primitive: use primitive(id)).
     decltype(auto) primitives() const { return storage_.view(); }
-    /// Input index of primitives()[leaf_order_index].
+    /// Input index of leaf_primitives()[leaf_order_index].
     std::uint32_t original_index(std::size_t leaf_order_index) const { return storage_.original_index(leaf_order_index); }
     const BuildOptions& options() const { return options_; }
     /// The kernel set the queries run (resolved from BuildOptions::isa).
@@ -218,8 +178,95 @@ public:
     /// 2^32, scaled by 2^frame_exponent() (frame.hpp).
     /// Uses a fixed stack and no recursion or allocation. The root's own box is not tested:
     /// the walk starts with its children.
+    /// The visitor may be a temporary.
     template <class NodeVisitor>
     void traverse_nodes(NodeVisitor&& visitor) const {
+        using V = std::remove_reference_t<NodeVisitor>;
+        constexpr bool wide = detail::has_enter_wide<V, TraversalNode, Scalar>::value;
+        constexpr bool enter = wide || detail::has_node_enter<V, Scalar>::value;
+        constexpr bool cutoff = detail::has_node_cutoff<V, Scalar>::value;
+        constexpr bool leaf_call = detail::has_node_leaf<V, Primitive>::value;
+        static_assert(enter, "Bvh::traverse_nodes: the visitor needs 'bool enter(const Aabb<Scalar>& box, Scalar& key)' "
+                             "(or 'unsigned enter_wide(const TraversalNode&, Scalar* keys)')");
+        static_assert(cutoff, "Bvh::traverse_nodes: the visitor needs 'Scalar cutoff() const'");
+        static_assert(leaf_call, "Bvh::traverse_nodes: the visitor needs 'bool leaf(const Primitive&, std::uint32_t id)'");
+        if constexpr (enter && cutoff && leaf_call) walk_nodes(visitor);
+    }
+
+    /// Walks the primitives whose boxes `ray` reaches, the children of each traversal node in
+    /// the order the ray enters their boxes (nearest first), calling
+    /// visitor(const Primitive&, std::uint32_t id, Ray<Scalar>& ray) -> bool for each. The
+    /// visitor may shorten ray.tmax (later boxes beyond it are skipped) and returns true to
+    /// stop. An invalid ray (see is_valid) visits nothing.
+    template <class Visitor>
+    void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
+        constexpr bool callable = detail::is_ray_visitor_v<std::remove_reference_t<Visitor>, Primitive>;
+        static_assert(callable, "Bvh::traverse: the visitor must be callable as visitor(const Primitive&, std::uint32_t id, "
+                                "Ray<Scalar>& ray) and return bool (true stops the walk)");
+        if constexpr (callable) walk_ray(ray, visitor);
+    }
+
+    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
+    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
+        detail::NoCounters counters;
+        return closest_hit(ray, counters);
+    }
+
+    /// True when anything is hit with t in [ray.tmin, ray.tmax]; stops at the first hit found.
+    bool any_hit(const Ray<Scalar>& ray) const {
+        detail::NoCounters counters;
+        return any_hit(ray, counters);
+    }
+
+    /// closest_hit() with the walk's work counted into `counters` (debug/traversal_cost.hpp).
+    template <class Counters>
+    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "Bvh::closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' "
+                      "on the primitive (primitive.hpp)");
+        if constexpr (is_ray_intersectable_v<Primitive>) return closest_hit_checked(ray, counters);
+        else return std::nullopt;
+    }
+
+    /// any_hit() with the walk's work counted into `counters`.
+    template <class Counters>
+    bool any_hit(const Ray<Scalar>& ray, Counters& counters) const {
+        static_assert(is_ray_intersectable_v<Primitive>,
+                      "Bvh::closest_hit and any_hit need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' "
+                      "on the primitive (primitive.hpp)");
+        if constexpr (is_ray_intersectable_v<Primitive>) return any_hit_checked(ray, counters);
+        else return false;
+    }
+
+    /// Calls f(const Primitive&, std::uint32_t id) for every primitive whose bounds overlap the
+    /// closed box `region`; f returns void, or bool where true stops the query.
+    template <class F>
+    void query(const Aabb<Scalar>& region, F&& f) const {
+        constexpr bool callable = detail::is_region_callback<std::remove_reference_t<F>, Primitive>();
+        static_assert(callable, "Bvh::query: the callback must be callable as f(const Primitive&, std::uint32_t id) and "
+                                "return void or bool (true stops the query)");
+        if constexpr (callable) walk_region(region, f);
+    }
+
+    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) of the binary tree,
+    /// and the memory the tree holds.
+    Stats stats() const {
+        const std::vector<Node>* binary = binary_.made();
+        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_, frame_);
+        Stats s = compute_stats(binary ? *binary : made, options_);
+        s.traversal_node_count = wide_.nodes.size();
+        s.traversal_width = std::size_t(Width);
+        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes() + locations_.memory_bytes();
+        return s;
+    }
+
+private:
+    using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
+
+    // The bodies of the public queries, instantiated only once their static_asserts hold, so a
+    // misuse reports the assertion and not an error from inside the walk.
+    template <class NodeVisitor>
+    void walk_nodes(NodeVisitor& visitor) const {
         if (wide_.nodes.empty()) return;
         struct Leaf {
             const Storage& storage;
@@ -247,13 +294,8 @@ public:
         }
     }
 
-    /// Walks the primitives whose boxes `ray` reaches, the children of each traversal node in
-    /// the order the ray enters their boxes (nearest first), calling
-    /// visitor(const Primitive&, std::uint32_t id, Ray<Scalar>& ray) -> bool for each. The
-    /// visitor may shorten ray.tmax (later boxes beyond it are skipped) and returns true to
-    /// stop. An invalid ray (see is_valid) visits nothing.
     template <class Visitor>
-    void traverse(const Ray<Scalar>& ray, Visitor&& visitor) const {
+    void walk_ray(const Ray<Scalar>& ray, Visitor& visitor) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return;
         struct Leaf {
             const Storage& storage;
@@ -278,24 +320,8 @@ public:
         });
     }
 
-    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
-    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
-        detail::NoCounters counters;
-        return closest_hit(ray, counters);
-    }
-
-    /// True when anything is hit with t in [ray.tmin, ray.tmax]; stops at the first hit found.
-    bool any_hit(const Ray<Scalar>& ray) const {
-        detail::NoCounters counters;
-        return any_hit(ray, counters);
-    }
-
-    /// closest_hit() with the walk's work counted into `counters` (debug/traversal_cost.hpp).
     template <class Counters>
-    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
-        static_assert(is_ray_intersectable_v<Primitive>,
-                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
+    std::optional<Hit<Scalar>> closest_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
             const auto framed = in_frame(ray);
@@ -310,12 +336,8 @@ public:
         }
     }
 
-    /// any_hit() with the walk's work counted into `counters`.
     template <class Counters>
-    bool any_hit(const Ray<Scalar>& ray, Counters& counters) const {
-        static_assert(is_ray_intersectable_v<Primitive>,
-                      "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
+    bool any_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return false;
         if constexpr (packed) {
             const auto framed = in_frame(ray);
@@ -328,10 +350,8 @@ public:
         }
     }
 
-    /// Calls f(const Primitive&, std::uint32_t id) for every primitive whose bounds overlap the
-    /// closed box `region`; f returns void, or bool where true stops the query.
     template <class F>
-    void query(const Aabb<Scalar>& region, F&& f) const {
+    void walk_region(const Aabb<Scalar>& region, F& f) const {
         if (wide_.nodes.empty()) return;
         struct Leaf {
             const Storage& storage;
@@ -353,21 +373,6 @@ public:
         const Aabb<Scalar> framed = frame_.identity() ? region : frame_.to_outward(region);
         detail::with_kernels(isa_, [&](auto kernels) { decltype(kernels)::walk_region(wide_.nodes.data(), framed, leaf); });
     }
-
-    /// Counts, depth, leaf sizes, SAH cost (with the build's cost constants) of the binary tree,
-    /// and the memory the tree holds.
-    Stats stats() const {
-        const std::vector<Node>* binary = binary_.made();
-        const std::vector<Node> made = binary ? std::vector<Node>{} : detail::materialize_binary(wide_, frame_);
-        Stats s = compute_stats(binary ? *binary : made, options_);
-        s.traversal_node_count = wide_.nodes.size();
-        s.traversal_width = std::size_t(Width);
-        s.memory_bytes = wide_.memory_bytes() + storage_.memory_bytes() + binary_.memory_bytes();
-        return s;
-    }
-
-private:
-    using Storage = std::conditional_t<packed, PackedTriangles<Scalar>, LeafPrimitives<Primitive>>;
 
     /// `ray` in the layout's frame (the same ray for scenes of ordinary size).
     typename detail::Frame<Scalar>::FramedRay in_frame(const Ray<Scalar>& ray) const {
@@ -417,12 +422,12 @@ private:
     template <class Source>
     void build_from(Source& primitives, const SplitPolicy& policy) {
         if (primitives.size() > std::numeric_limits<std::uint32_t>::max())
-            throw std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
-                                        std::to_string(primitives.size()) + ")");
+            detail::throw_error(std::invalid_argument("bvh::Bvh: more than 2^32 - 1 primitives (" +
+                                                      std::to_string(primitives.size()) + ")"));
         const Isa isa = resolve_isa(options_.isa);
         if (!isa_available(isa))
-            throw std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
-                                        ", but those kernels are not compiled in or this CPU cannot run them");
+            detail::throw_error(std::invalid_argument(std::string("bvh::Bvh: BuildOptions::isa = ") + to_string(isa) +
+                                                      ", but those kernels are not compiled in or this CPU cannot run them"));
         on_executor(primitives.size(), [&](Executor& executor) { build_on(primitives, policy, isa, executor); });
     }
 
@@ -455,9 +460,11 @@ private:
                 const Aabb<Scalar> box = primitives[i].bounds();
                 const Vec3<Scalar> centroid = primitives[i].centroid();
                 if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
+                    detail::throw_error(
+                        std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound"));
                 if (box.empty())
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound");
+                    detail::throw_error(
+                        std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound"));
                 each(i, box, centroid);
                 chunk.extend(box);
             }
@@ -499,14 +506,15 @@ private:
         bounds_ = scene;
         isa_ = isa;
         binary_.reset();
+        locations_.reset();
     }
 
     /// refit() from any source of primitives in input order (a vector, a mesh's faces).
     template <class Source>
     void refit_from(const Source& moved) {
         if (moved.size() != size())
-            throw std::invalid_argument("bvh::Bvh::refit: " + std::to_string(moved.size()) +
-                                        " primitives, but the tree holds " + std::to_string(size()));
+            detail::throw_error(std::invalid_argument("bvh::Bvh::refit: " + std::to_string(moved.size()) +
+                                                      " primitives, but the tree holds " + std::to_string(size())));
         if (empty()) return;
         on_executor(moved.size(), [&](Executor& executor) {
             const Aabb<Scalar> scene = checked_bounds(moved, executor, [](std::size_t, const Aabb<Scalar>&, const Vec3<Scalar>&) {});
@@ -622,9 +630,9 @@ private:
         std::vector<bool> seen(primitives.size(), false);
         for (const auto& ref : refs) {
             if (ref.index >= primitives.size() || seen[ref.index])
-                throw std::invalid_argument("bvh::Bvh: the split policy changed the primitive references (input index " +
-                                            std::to_string(ref.index) +
-                                            (ref.index >= primitives.size() ? " is out of range)" : " appears twice)"));
+                detail::throw_error(std::invalid_argument(
+                    "bvh::Bvh: the split policy changed the primitive references (input index " + std::to_string(ref.index) +
+                    (ref.index >= primitives.size() ? " is out of range)" : " appears twice)")));
             seen[ref.index] = true;
         }
         for (std::size_t n = binary.size(); n-- > 0;) {  // children come after their parent
@@ -643,7 +651,8 @@ private:
     detail::WideTree<Scalar, Width> wide_;
     Storage storage_;
     Aabb<Scalar> bounds_{};
-    detail::BinaryViewCache<Scalar> binary_;
+    detail::LazyVector<Node> binary_;
+    detail::LazyVector<std::uint32_t> locations_;  ///< input id -> place in storage_ (see primitive())
     detail::Frame<Scalar> frame_;
     BuildOptions options_;
     Isa isa_ = resolve_isa(Isa::automatic);

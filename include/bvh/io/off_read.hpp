@@ -12,9 +12,10 @@
 /// ST/4/n variants and binary OFF, which this reader does not implement.
 ///
 /// The whole file is read into memory and parsed with `std::from_chars` over the bounded
-/// buffer: no per-number iostream, no strtod on unterminated text. Nothing is reserved from
-/// a count beyond what the remaining bytes could hold, so a lying header cannot exhaust
-/// memory; a mesh is returned only when the whole file parsed.
+/// buffer: no per-number iostream, no strtod on unterminated text (where the standard library
+/// lacks from_chars for floating point, io/from_chars.hpp reads the same numbers). Nothing is
+/// reserved from a count beyond what the remaining bytes could hold, so a lying header
+/// cannot exhaust memory; a mesh is returned only when the whole file parsed.
 
 #include <array>
 #include <charconv>
@@ -33,6 +34,8 @@
 #include <type_traits>
 #include <utility>
 
+#include "bvh/error.hpp"
+#include "bvh/io/from_chars.hpp"
 #include "bvh/io/off_error.hpp"
 #include "bvh/mesh.hpp"
 
@@ -243,7 +246,7 @@ private:
     F read_real(const char* what) {
         const char* first = skip_plus(pos_);
         F value{};
-        auto [last, error] = std::from_chars(first, end_, value);
+        auto [last, error] = from_chars_real(first, end_, value);
         if (error == std::errc::result_out_of_range && is_delimiter(last)) {
             value = narrow_out_of_range<F>(first, last, what);
         } else if (error != std::errc() || !is_delimiter(last)) {
@@ -260,7 +263,7 @@ private:
     template <class F>
     F narrow_out_of_range(const char* first, const char* last, const char* what) {
         long double wide = 0;
-        const auto [wide_last, wide_error] = std::from_chars(first, last, wide);
+        const auto [wide_last, wide_error] = from_chars_real(first, last, wide);
         if (wide_error == std::errc() && wide_last == last &&
             std::fabs(wide) <= static_cast<long double>(std::numeric_limits<F>::max())) {
             return static_cast<F>(wide);
@@ -324,13 +327,13 @@ private:
         return shown + "'";
     }
 
-    [[noreturn]] void fail(const std::string& reason) const { throw OffError(name_, line_, where() + reason); }
+    [[noreturn]] void fail(const std::string& reason) const { bvh::detail::throw_error(OffError(name_, line_, where() + reason)); }
 
     /// At the end of the file the cursor sits after the last line break; the error belongs
     /// to the last line that exists.
     [[noreturn]] void fail_at_end(const std::string& reason) const {
         const bool ends_with_break = end_ != begin_ && is_line_break(end_[-1]);
-        throw OffError(name_, ends_with_break && line_ > 1 ? line_ - 1 : line_, reason);
+        bvh::detail::throw_error(OffError(name_, ends_with_break && line_ > 1 ? line_ - 1 : line_, reason));
     }
 
     std::string where() const {
@@ -355,7 +358,7 @@ inline std::string read_all(std::istream& in, const std::string& name) {
     while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
         data.append(chunk, static_cast<std::size_t>(in.gcount()));
     }
-    if (in.bad()) throw OffError(name, 0, "read error");
+    if (in.bad()) bvh::detail::throw_error(OffError(name, 0, "read error"));
     return data;
 }
 
@@ -366,7 +369,7 @@ inline std::string read_all(const std::string& path) {
     };
     errno = 0;
     const std::unique_ptr<std::FILE, Closer> file(std::fopen(path.c_str(), "rb"));
-    if (!file) throw OffError(path, 0, "cannot open file: " + std::generic_category().message(errno));
+    if (!file) bvh::detail::throw_error(OffError(path, 0, "cannot open file: " + std::generic_category().message(errno)));
     std::string data;
     std::error_code size_error;
     const std::uintmax_t size = std::filesystem::file_size(path, size_error);  // fails for non-regular files
@@ -379,7 +382,7 @@ inline std::string read_all(const std::string& path) {
         data.append(chunk, got);
         used += got;
     }
-    if (std::ferror(file.get())) throw OffError(path, 0, "read error: " + std::generic_category().message(errno));
+    if (std::ferror(file.get())) bvh::detail::throw_error(OffError(path, 0, "read error: " + std::generic_category().message(errno)));
     data.resize(used);
     return data;
 }
