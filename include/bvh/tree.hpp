@@ -572,7 +572,7 @@ private:
             return;
         }
         // The inner nodes two levels down: at most Width^2, independent of each other.
-        std::uint32_t frontier[Width * Width];
+        std::uint32_t frontier[std::size_t(Width) * std::size_t(Width)];
         std::size_t frontier_size = 0;
         const TraversalNode& root = wide_.nodes[0];
         for (int lane = 0; lane < Width; ++lane) {

@@ -252,6 +252,19 @@ void check_triangles() {
     check(scalar.isa() == bvh::Isa::scalar, "Isa::scalar");
     check_tree(scalar, triangles, "scalar kernels");
     check_off(triangles);
+    // Built from an indexed mesh, and refitted to moved triangles (then checked on them).
+    bvh::Mesh<T> mesh;
+    for (const auto& t : triangles) {
+        const auto first = static_cast<std::uint32_t>(mesh.vertices.size());
+        mesh.vertices.insert(mesh.vertices.end(), {t.p0, t.p1, t.p2});
+        mesh.faces.push_back({first, first + 1, first + 2});
+    }
+    bvh::Bvh<bvh::Triangle<T>> refitted(mesh, options);
+    check_tree(refitted, triangles, "from a mesh");
+    std::vector<bvh::Triangle<T>> moved = triangles;
+    for (auto& t : moved) t = {t.p0 * T(2), t.p1 * T(2), t.p2 + bvh::Vec3<T>(T(0.5))};
+    refitted.refit(moved);
+    check_tree(refitted, moved, "refitted");
     // glm's own vectors (aligned in one variant) convert to the library's.
     const glm::vec<3, T> a(0, 0, 0), b(1, 0, 0), c(0, 1, 0), origin(T(0.25), T(0.25), -1), up(0, 0, 1);
     const bvh::Bvh<bvh::Triangle<T>> single(std::vector<bvh::Triangle<T>>{{a, b, c}});
