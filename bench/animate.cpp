@@ -13,8 +13,6 @@
 // a row per frame; the summary has the medians over the frames and the trace speed of the
 // refitted tree relative to the rebuilt one at a few frames.
 
-#include <time.h>
-
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +23,7 @@
 
 #include <bvh/bvh.hpp>
 
+#include "cpu_time.hpp"
 #include "rays.hpp"
 #include "scene_arg.hpp"
 #ifdef BVH_HAVE_EMBREE
@@ -33,25 +32,17 @@
 
 namespace {
 
+using bench::median;
+using bench::thread_seconds;
+
 using Triangles = std::vector<bvh::Triangle<float>>;
 using Rays = std::vector<bvh::Ray<float>>;
-
-double thread_seconds() {
-    timespec now{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-    return double(now.tv_sec) + 1e-9 * double(now.tv_nsec);
-}
 
 template <class F>
 double seconds(F&& f) {
     const double start = thread_seconds();
     f();
     return thread_seconds() - start;
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 /// Frame `frame` of `frames` of the animation of `rest` (frame 0 is the rest pose).

@@ -10,8 +10,6 @@
 // the caches. The last line is the cost of a ray that misses the scene's box: preparing the
 // ray and one node test.
 
-#include <time.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
@@ -21,6 +19,7 @@
 
 #include <bvh/bvh.hpp>
 
+#include "cpu_time.hpp"
 #include "rays.hpp"
 #include "scene_arg.hpp"
 #ifdef BVH_HAVE_EMBREE
@@ -29,13 +28,10 @@
 
 namespace {
 
-using Rays = std::vector<bvh::Ray<float>>;
+using bench::median;
+using bench::thread_seconds;
 
-double thread_seconds() {
-    timespec now{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-    return double(now.tv_sec) + 1e-9 * double(now.tv_nsec);
-}
+using Rays = std::vector<bvh::Ray<float>>;
 
 /// Time of trace(rays), which returns the hit count (kept, so the queries are not optimised away).
 template <class Trace>
@@ -43,11 +39,6 @@ double seconds(const Rays& rays, Trace&& trace, std::size_t& hits) {
     const double start = thread_seconds();
     hits = trace(rays);
     return thread_seconds() - start;
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
 }
 
 template <class Tree>
