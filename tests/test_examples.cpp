@@ -168,14 +168,17 @@ TEST_CASE("dispatch: every run-time choice reaches its own compile-time instance
                     using T = typename Tree::Scalar;
                     CHECK(Tree::max_leaf_triangles == leaf_size);
                     CHECK(std::is_same_v<T, double> == (std::string(scalar) == "double"));
-                    // The instance builds and keeps its leaf bound, and its policy is the named one.
-                    const auto triangles = bvh_support::random_soup<T>(60, 7);
-                    const Tree tree(triangles);
+                    // Its policy is the named one, and the instance builds and keeps its leaf bound.
                     examples::with_split_policy(choice, [&](auto policy) {
                         using Policy = typename decltype(policy)::type;
                         CHECK(std::is_same_v<Tree, bvh::Bvh<bvh::Triangle<T>, Policy, Tree::max_leaf_triangles>>);
                     });
+#ifndef BVH_TEST_FEW_CONFIGS
+                    // Building all 40 trees here doubled this file's compile time; the few-config
+                    // loop (make test) checks the mapping by type, the full matrix also builds.
+                    const Tree tree(bvh_support::random_soup<T>(60, 7));
                     CHECK(tree.stats().max_leaf_size <= leaf_size);
+#endif
                     seen.push_back(std::string(split) + leaf + scalar);
                 });
             }
