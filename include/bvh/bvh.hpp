@@ -6,6 +6,7 @@
 #include "bvh/aabb.hpp"
 #include "bvh/build_options.hpp"
 #include "bvh/hit.hpp"
+#include "bvh/instance.hpp"
 #include "bvh/node.hpp"
 #include "bvh/platform.hpp"
 #include "bvh/primitive.hpp"

@@ -15,4 +15,11 @@ struct Hit {
     T t = 0, u = 0, v = 0;
 };
 
+/// Stamps a primitive's hit with the primitive's input index (the tree does it; a primitive
+/// with its own hit_type provides the overload for it, see primitive.hpp).
+template <class T>
+void set_input_index(Hit<T>& hit, std::uint32_t index) {
+    hit.primitive = index;
+}
+
 }  // namespace bvh

@@ -291,6 +291,14 @@ public:
         }
     }
 
+    /// Calls prepare() on every stored primitive (see primitive.hpp), after build or refit.
+    void prepare(Executor& executor) {
+        constexpr std::size_t parallel_items = 1 << 16;
+        detail::for_each_chunk(executor, primitives_.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t i = begin; i < end; ++i) primitives_[i].prepare();
+        });
+    }
+
     std::size_t size() const { return primitives_.size(); }
     const std::vector<Primitive>& view() const { return primitives_; }
     std::uint32_t original_index(std::size_t i) const { return ids_[i]; }

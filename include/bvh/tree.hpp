@@ -122,6 +122,9 @@ public:
     using Scalar = typename Primitive::Scalar;
     using Node = BvhNode<Scalar>;
     using TraversalNode = WideNode<Scalar, Width>;
+    /// What closest_hit returns in its optional: Hit<Scalar>, or the primitive's own
+    /// hit_type (InstanceHit for a tree of instances, instance.hpp).
+    using HitType = hit_type_t<Primitive>;
     static constexpr std::size_t max_leaf_triangles = MaxLeafTriangles;  ///< MAX_LEAF_TRIANGLES
     static constexpr int width = Width;
     /// Triangles are stored in packs and tested four at a time.
@@ -165,10 +168,12 @@ public:
             const Aabb<Scalar> scene = checked_bounds(moved, executor, [](std::size_t, const Aabb<Scalar>&, const Vec3<Scalar>&) {});
             // Nothing below throws (but a throwing copy of a primitive, before any change).
             const detail::Frame<Scalar> frame(scene);
-            if constexpr (packed)
+            if constexpr (packed) {
                 storage_.refit(moved, executor, frame);
-            else
+            } else {
                 storage_.refit(moved, executor);
+                if constexpr (has_prepare_v<Primitive>) storage_.prepare(executor);
+            }
             refit_boxes(frame, executor);
             frame_ = frame;
             bounds_ = scene;
@@ -273,8 +278,9 @@ public:
         });
     }
 
-    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
-    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray) const {
+    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input
+    /// index (InstanceHit::instance for a tree of instances).
+    std::optional<HitType> closest_hit(const Ray<Scalar>& ray) const {
         detail::NoCounters counters;
         return closest_hit(ray, counters);
     }
@@ -287,10 +293,10 @@ public:
 
     /// closest_hit() with the walk's work counted into `counters` (debug/traversal_cost.hpp).
     template <class Counters>
-    std::optional<Hit<Scalar>> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
+    std::optional<HitType> closest_hit(const Ray<Scalar>& ray, Counters& counters) const {
         static_assert(is_ray_intersectable_v<Primitive>,
                       "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
+                      "primitive (or of its hit_type)");
         if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
             const auto framed = in_frame(ray);
@@ -310,7 +316,7 @@ public:
     bool any_hit(const Ray<Scalar>& ray, Counters& counters) const {
         static_assert(is_ray_intersectable_v<Primitive>,
                       "ray queries need 'std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const' on the "
-                      "primitive");
+                      "primitive (or of its hit_type)");
         if (!is_valid(ray) || wide_.nodes.empty()) return false;
         if constexpr (packed) {
             const auto framed = in_frame(ray);
@@ -370,21 +376,27 @@ private:
     }
 
     /// closest_hit / any_hit for primitives other than packed triangles: their own intersect,
-    /// with the ray prepared once (WatertightRay) when the primitive accepts it.
+    /// with the ray prepared once (WatertightRay) when the primitive accepts it; any_hit uses
+    /// the primitive's own any_hit when it has one (an instance asks its tree for any hit).
     template <bool Any, class Counters>
-    std::optional<Hit<Scalar>> intersect_primitives(const Ray<Scalar>& ray, Counters& counters) const {
+    std::optional<HitType> intersect_primitives(const Ray<Scalar>& ray, Counters& counters) const {
         using Prepared = std::conditional_t<has_prepared_intersect_v<Primitive>, WatertightRay<Scalar>, Ray<Scalar>>;
         struct Leaf {
             const Storage& storage;
             Prepared prepared;
             const typename detail::Frame<Scalar>::FramedRay& framed;
-            std::optional<Hit<Scalar>> best;
+            std::optional<HitType> best;
             const void* address(std::uint32_t first) const { return storage.address(first); }
             bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
                 const bool stop = storage.for_each_in_leaf(first, count, [&](const Primitive& p, std::uint32_t id) {
-                    auto hit = p.intersect(prepared);
+                    if constexpr (Any && has_any_hit_v<Primitive>) {
+                        if (!p.any_hit(prepared)) return false;
+                        best = HitType{};
+                        return true;
+                    }
+                    std::optional<HitType> hit = p.intersect(prepared);
                     if (!hit || (best && !(hit->t < best->t))) return false;
-                    hit->primitive = id;
+                    set_input_index(*hit, id);
                     best = hit;
                     prepared.tmax = hit->t;
                     return Any;
@@ -442,8 +454,16 @@ private:
         detail::for_each_chunk(executor, primitives.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
             Aabb<Scalar> chunk;
             for (std::size_t i = begin; i < end; ++i) {
-                const Aabb<Scalar> box = primitives[i].bounds();
-                const Vec3<Scalar> centroid = primitives[i].centroid();
+                Aabb<Scalar> box;
+                Vec3<Scalar> centroid;
+                // A primitive may reject itself (an instance with a singular transform); the
+                // message gets the index, which only the tree knows.
+                try {
+                    box = primitives[i].bounds();
+                    centroid = primitives[i].centroid();
+                } catch (const std::invalid_argument& e) {
+                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + ": " + e.what());
+                }
                 if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
                     throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound");
                 if (box.empty())
@@ -573,6 +593,7 @@ private:
             detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
                              [&](std::uint32_t n) { return binary[n].index; });
             storage.build(primitives, refs, executor);
+            if constexpr (has_prepare_v<Primitive>) storage.prepare(executor);
         }
     }
 
