@@ -1,0 +1,444 @@
+// Instancing (instance.hpp): a top-level tree over instances of shared bottom trees, checked
+// against a brute force over every instance's triangles transformed to world space in long
+// double; watertightness inside an instance; rejected transforms; memory per instance.
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <deque>
+#include <limits>
+#include <optional>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "test_support.hpp"
+
+namespace {
+
+using bvh_support::Wide;
+
+/// An affine transform as the library gets it (rounded to T), and a bound on its condition
+/// number (the ratio of the largest to the smallest scale), by which object-space rounding
+/// is magnified in world space.
+template <class T>
+struct Placement {
+    glm::mat<4, 4, T> transform;
+    double condition = 1;
+};
+
+/// Rotation by the unit quaternion q (w, x, y, z; normalised here), then per-axis scale s
+/// (negative entries mirror), then translation t: transform = [R diag(s) | t], rounded to T.
+template <class T>
+Placement<T> place(std::array<double, 4> q, const std::array<double, 3>& s, const std::array<double, 3>& t) {
+    const double n = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    for (double& x : q) x /= n;
+    const double w = q[0], x = q[1], y = q[2], z = q[3];
+    const double r[3][3] = {{1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)},
+                            {2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)},
+                            {2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)}};
+    Placement<T> p{glm::mat<4, 4, T>(T(1))};
+    for (int row = 0; row < 3; ++row) {
+        for (int col = 0; col < 3; ++col) p.transform[col][row] = T(r[row][col] * s[col]);
+        p.transform[3][row] = T(t[row]);
+    }
+    const double a0 = std::abs(s[0]), a1 = std::abs(s[1]), a2 = std::abs(s[2]);
+    p.condition = std::max({a0, a1, a2}) / std::min({a0, a1, a2});
+    return p;
+}
+
+/// Random rotation (or none: `axis_aligned`, where the bottom box's faces map onto the world
+/// box's and the mesh touches them, so an inward rounding of the box shows), scale (a fifth
+/// of the axes mirrored) and translation.
+template <class T>
+Placement<T> random_placement(bvh_support::Random& random, double spread, double min_scale, double max_scale,
+                              bool axis_aligned = false) {
+    std::array<double, 3> s{}, t{};
+    for (double& x : s) x = random.uniform(min_scale, max_scale) * (random.uniform() < 0.2 ? -1 : 1);
+    for (double& x : t) x = random.uniform(-spread, spread);
+    if (axis_aligned) return place<T>({1, 0, 0, 0}, s, t);
+    return place<T>({random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1)}, s, t);
+}
+
+/// `p` mapped by `m` in long double (m's entries exactly as the library has them), minus
+/// `shift`: the brute force works relative to a point of the scene, where long double keeps
+/// the bits that a translation of 1e6 would take (exact: m's translation and shift are T values).
+template <class T>
+bvh::Vec3<Wide> to_world(const glm::mat<4, 4, T>& m, const bvh::Vec3<Wide>& p, const bvh::Vec3<Wide>& shift = {}) {
+    bvh::Vec3<Wide> out;
+    for (int r = 0; r < 3; ++r)
+        out[r] = Wide(m[0][r]) * p.x + Wide(m[1][r]) * p.y + Wide(m[2][r]) * p.z + (Wide(m[3][r]) - shift[r]);
+    return out;
+}
+
+template <class T>
+bvh::Vec3<Wide> widen(const bvh::Vec3<T>& p) {
+    return {Wide(p.x), Wide(p.y), Wide(p.z)};
+}
+
+template <class T>
+using Tree = bvh::Bvh<bvh::Triangle<T>>;
+template <class T>
+using Top = bvh::Bvh<bvh::Instance<Tree<T>>>;
+
+/// Bottom trees over `meshes`, instances of them, the top tree, and the brute force over the
+/// world-space triangles (global index = first[instance] + primitive).
+template <class T>
+struct World {
+    std::vector<std::vector<bvh::Triangle<T>>> meshes;
+    std::deque<Tree<T>> trees;  // stable addresses for the instances
+    std::vector<bvh::Instance<Tree<T>>> instances;
+    std::vector<std::uint32_t> mesh_of, first;
+    double condition = 1;
+
+    World(std::vector<std::vector<bvh::Triangle<T>>> m) : meshes(std::move(m)) {
+        for (const auto& mesh : meshes) trees.emplace_back(mesh);
+    }
+    void add(std::uint32_t mesh, const Placement<T>& p) {
+        // ids differ from indices: hits must report the index.
+        instances.push_back({&trees[mesh], p.transform, std::uint32_t(1000 + instances.size())});
+        mesh_of.push_back(mesh);
+        condition = std::max(condition, p.condition);
+    }
+    /// The brute force's origin: the first instance's translation.
+    bvh::Vec3<Wide> shift() const {
+        return {Wide(instances[0].transform[3][0]), Wide(instances[0].transform[3][1]), Wide(instances[0].transform[3][2])};
+    }
+    /// Every instance's triangles in world space minus shift().
+    std::vector<bvh::Triangle<Wide>> world_triangles() {
+        std::vector<bvh::Triangle<Wide>> out;
+        first.clear();
+        const auto s = shift();
+        for (std::size_t i = 0; i < instances.size(); ++i) {
+            first.push_back(std::uint32_t(out.size()));
+            const auto& m = instances[i].transform;
+            for (const auto& t : meshes[mesh_of[i]])
+                out.push_back({to_world(m, widen(t.p0), s), to_world(m, widen(t.p1), s), to_world(m, widen(t.p2), s)});
+        }
+        return out;
+    }
+};
+
+template <class T>
+bvh::Ray<Wide> widen(const bvh::Ray<T>& ray, const bvh::Vec3<Wide>& shift) {
+    return {widen(ray.origin) - shift, widen(ray.direction), Wide(ray.tmin), Wide(ray.tmax)};
+}
+
+struct Agreement {
+    std::size_t rays = 0, hits = 0, wrong_closest = 0, wrong_any = 0, wrong_index = 0;
+    Wide max_t_error = 0;  ///< |t - t_ref| |d| / scale of the agreeing hits, in units of T's roundoff
+};
+
+/// Every ray's closest and any hit through `top` judged against the brute force. The
+/// tolerance is `ulps` roundoffs of T times the transforms' condition times the ray's
+/// distance scale |o - c|inf + extent (c the scene centre): object-space rounding is relative
+/// to the distance from the ray origin (docs/precision.md, "Far from the origin").
+template <class T>
+Agreement judge_rays(World<T>& world, const Top<T>& top, const std::vector<bvh::Ray<T>>& rays, double ulps = 64) {
+    const auto triangles = world.world_triangles();
+    const bvh::Aabb<T> box = top.bounds();
+    const Wide u = std::numeric_limits<T>::epsilon() / 2;
+    Wide extent = 0, far = 0;
+    for (int a = 0; a < 3; ++a) extent = std::max(extent, Wide(box.max[a]) - Wide(box.min[a]));
+    for (const auto& r : rays)
+        for (int a = 0; a < 3; ++a) far = std::max(far, std::abs(Wide(r.origin[a]) - Wide(box.center()[a])));
+    const Wide largest_tolerance = Wide(ulps) * u * Wide(world.condition) * (far + extent);
+    const bvh_support::Reference<Wide> reference(triangles, 8 * largest_tolerance);
+    Agreement a;
+    for (const auto& ray : rays) {
+        ++a.rays;
+        Wide distance = 0;
+        for (int axis = 0; axis < 3; ++axis)
+            distance = std::max(distance, std::abs(Wide(ray.origin[axis]) - Wide(box.center()[axis])));
+        const Wide scale = distance + extent;
+        const Wide tolerance = Wide(ulps) * u * Wide(world.condition) * scale;
+        const auto wide_ray = widen(ray, world.shift());
+        const auto ref = reference.closest_hit(wide_ray);
+        const auto hit = top.closest_hit(ray);
+        a.hits += ref.hit;
+        std::optional<bvh::Hit<Wide>> as_wide;
+        if (hit) {
+            if (hit->instance >= world.instances.size() ||
+                hit->primitive >= world.meshes[world.mesh_of[hit->instance]].size()) {
+                ++a.wrong_index;
+                continue;
+            }
+            as_wide = bvh::Hit<Wide>{world.first[hit->instance] + hit->primitive, Wide(hit->t), Wide(hit->u), Wide(hit->v)};
+        }
+        const auto verdict = reference.judge(wide_ray, ref, as_wide, tolerance);
+        if (verdict != bvh_support::Verdict::agree && verdict != bvh_support::Verdict::excused) ++a.wrong_closest;
+        if (verdict == bvh_support::Verdict::agree && hit) {
+            const Wide length = std::sqrt(wide_ray.direction.x * wide_ray.direction.x +
+                                          wide_ray.direction.y * wide_ray.direction.y +
+                                          wide_ray.direction.z * wide_ray.direction.z);
+            // Times |cos|: a grazing ray meets the plane at an ill-conditioned t (the judge allows 1 / cos).
+            const Wide e = std::abs(Wide(hit->t) - ref.t) * length * std::max(ref.cosine, Wide(1e-4)) / scale / u;
+            a.max_t_error = std::max(a.max_t_error, e);
+        }
+        const auto any = bvh_support::Reference<Wide>::judge(reference.any_hit(wide_ray), top.any_hit(ray), tolerance);
+        if (any != bvh_support::Verdict::agree && any != bvh_support::Verdict::excused) ++a.wrong_any;
+    }
+    return a;
+}
+
+/// Rays from a shell around the scene at its centre, some with a cut interval.
+template <class T>
+std::vector<bvh::Ray<T>> test_rays(const bvh::Aabb<T>& box, std::size_t count, std::uint32_t seed) {
+    auto rays = bvh_support::rays_from_shell(box, count / 2, seed);
+    const auto inside = bvh_support::rays_from_inside(box, count - count / 2, seed + 1);
+    rays.insert(rays.end(), inside.begin(), inside.end());
+    // The shell's directions reach the aim point at t = 1: cut some before, start some after.
+    for (std::size_t i = 0; i < rays.size(); i += 3) rays[i].tmax = T(0.9);
+    for (std::size_t i = 1; i < rays.size(); i += 5) rays[i].tmin = T(0.3);
+    return rays;
+}
+
+template <class T>
+void report(const char* what, const Agreement& a) {
+    INFO(what << ": " << a.rays << " rays, " << a.hits << " reference hits, max t error " << double(a.max_t_error)
+              << " u");
+    CHECK(a.hits > a.rays / 5);
+    CHECK(a.wrong_index == 0);
+    CHECK(a.wrong_closest == 0);
+    CHECK(a.wrong_any == 0);
+    // Measured figures for docs/precision.md (t error relative to |o - c| + extent).
+    std::printf("[instances] %s %s: max |t - t_ref| |d| |cos| = %.2f u (|o - c| + extent)\n", test::scalar_name<T>(), what,
+                double(a.max_t_error));
+}
+
+/// The four placements of the contract: rotation, non-uniform scale, mirror, far translation.
+template <class T>
+std::vector<std::pair<const char*, Placement<T>>> contract_placements() {
+    return {{"rotation", place<T>({0.9, 0.3, -0.2, 0.4}, {1, 1, 1}, {0.5, -0.25, 2})},
+            {"non-uniform scale", place<T>({0.7, -0.1, 0.5, 0.3}, {3, 0.5, 1.5}, {-1, 2, 0.5})},
+            {"mirror", place<T>({0.2, 0.8, 0.1, -0.5}, {-1.25, 1, 1}, {0, 0, -3})},
+            {"translation 1e6", place<T>({0.6, 0.2, 0.7, -0.1}, {1, 1, 1}, {1e6, -1e6, 1e6})}};
+}
+
+/// Unique undirected edges of an indexed mesh.
+template <class T>
+std::vector<std::pair<std::uint32_t, std::uint32_t>> edges_of(const bvh_support::IndexedMesh<T>& mesh) {
+    std::set<std::pair<std::uint32_t, std::uint32_t>> edges;
+    for (const auto& f : mesh.faces)
+        for (int k = 0; k < 3; ++k) edges.insert(std::minmax(f[k], f[(k + 1) % 3]));
+    return {edges.begin(), edges.end()};
+}
+
+template <class T>
+std::string build_error(const std::vector<bvh::Instance<Tree<T>>>& instances) {
+    try {
+        const Top<T> top(instances);
+    } catch (const std::invalid_argument& e) {
+        return e.what();
+    }
+    return "";
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("instances: a closed mesh under rotation, non-uniform scale, mirror and a 1e6 translation agrees "
+                   "with a long-double brute force",
+                   "[instances]", float, double) {
+    using T = TestType;
+    for (const auto& [name, placement] : contract_placements<T>()) {
+        World<T> world({bvh_support::icosphere<T>(3, 1.0, {0.1, -0.2, 0.3})});
+        world.add(0, placement);
+        // A second, plain copy beside it, so the top level has a tree to walk.
+        auto beside = placement;
+        beside.transform[3] += glm::vec<4, T>(T(2.5), T(0), T(0), T(0));
+        world.add(0, beside);
+        const Top<T> top(world.instances);
+        REQUIRE(top.size() == 2);
+        report<T>(name, judge_rays(world, top, test_rays(top.bounds(), 3000, 11), 64));
+    }
+}
+
+TEMPLATE_TEST_CASE("instances: many instances of two meshes with random transforms agree with a brute force",
+                   "[instances]", float, double) {
+    using T = TestType;
+    World<T> world({bvh_support::icosphere<T>(2, 1.0), bvh_support::random_soup<T>(300, 3, 1.0, 0.3)});
+    bvh_support::Random random(23);
+    for (std::uint32_t i = 0; i < 150; ++i) world.add(i % 2, random_placement<T>(random, 12, 0.3, 1.5, i % 3 == 0));
+    const Top<T> top(world.instances);
+    test::check_invariants(top, world.instances);
+    report<T>("150 random instances", judge_rays(world, top, test_rays(top.bounds(), 3000, 5), 64));
+
+    // Region queries report the instances whose world box overlaps the region; every world box
+    // holds its instance's transformed triangles (so no instance with a triangle in the
+    // region is left out).
+    std::size_t loose = 0, wrong_sets = 0, missing = 0;
+    const auto triangles = world.world_triangles();
+    const auto shift = world.shift();
+    for (std::size_t i = 0; i < world.instances.size(); ++i) {
+        const bvh::Aabb<T> box = world.instances[i].bounds();
+        for (std::uint32_t k = world.first[i]; k < world.first[i] + world.meshes[world.mesh_of[i]].size(); ++k)
+            for (const auto& p : {triangles[k].p0, triangles[k].p1, triangles[k].p2})
+                for (int a = 0; a < 3; ++a)
+                    if (p[a] + shift[a] < Wide(box.min[a]) || p[a] + shift[a] > Wide(box.max[a])) ++loose;
+    }
+    const bvh_support::Reference<Wide> reference(triangles, 1);
+    for (const auto& region : bvh_support::random_boxes(top.bounds(), 300, 8)) {
+        std::set<std::uint32_t> found, expected, touched;
+        top.query(region, [&](const bvh::Instance<Tree<T>>& instance, std::uint32_t index) {
+            found.insert(index);
+            CHECK(instance.id == 1000 + index);
+        });
+        for (std::uint32_t i = 0; i < world.instances.size(); ++i)
+            if (world.instances[i].bounds().overlaps(region)) expected.insert(i);
+        const bvh::Aabb<Wide> wide_region{widen(region.min) - world.shift(), widen(region.max) - world.shift()};
+        for (const std::uint32_t k : reference.query(bvh::Aabb<Wide>{wide_region}))
+            touched.insert(std::uint32_t(std::upper_bound(world.first.begin(), world.first.end(), k) - world.first.begin() - 1));
+        wrong_sets += found != expected;
+        for (const std::uint32_t i : touched) missing += !found.count(i);
+    }
+    CHECK(loose == 0);
+    CHECK(wrong_sets == 0);
+    CHECK(missing == 0);
+}
+
+TEMPLATE_TEST_CASE("instances: rays through every vertex and edge of a closed mesh's instance hit it", "[instances]",
+                   float, double) {
+    using T = TestType;
+    const auto mesh = bvh_support::icosphere_mesh<T>(3, 1.0, {0.1, -0.2, 0.3});
+    const Tree<T> tree(mesh.triangles());
+    std::size_t rays = 0, misses = 0;
+    for (const auto& [name, placement] : contract_placements<T>()) {
+        const std::vector<bvh::Instance<Tree<T>>> instances = {{&tree, placement.transform, 0}};
+        const Top<T> top(instances);
+        const bvh::Vec3<Wide> centre = to_world(placement.transform, bvh::Vec3<Wide>(0.1L, -0.2L, 0.3L));
+        std::vector<bvh::Vec3<Wide>> targets;
+        for (const auto& v : mesh.vertices) targets.push_back(widen(v));
+        for (const auto& [a, b] : edges_of(mesh)) {
+            const auto pa = widen(mesh.vertices[a]), pb = widen(mesh.vertices[b]);
+            targets.push_back((pa + pb) * 0.5L);
+            targets.push_back(pa + (pb - pa) * 0.25L);
+        }
+        bvh_support::Random random(7);
+        std::size_t case_misses = 0;
+        for (const auto& object_target : targets) {
+            const bvh::Vec3<Wide> target = to_world(placement.transform, object_target), out = target - centre;
+            const auto to_t = [](const bvh::Vec3<Wide>& p) { return bvh::Vec3<T>(T(p.x), T(p.y), T(p.z)); };
+            // Outwards from the centre through the target, and inwards from outside through it:
+            // both cross the closed surface, whatever the rounding of the ray's transform.
+            for (const bvh::Ray<T>& ray : {bvh::Ray<T>{to_t(centre), to_t(out)},
+                                           bvh::Ray<T>{to_t(centre + out * 3.0L), to_t(-out)}}) {
+                ++rays;
+                if (!top.closest_hit(ray) || !top.any_hit(ray)) ++case_misses;
+            }
+        }
+        for (int i = 0; i < 4000; ++i) {  // random directions from inside
+            const auto d = random.direction();
+            const bvh::Ray<T> ray{bvh::Vec3<T>(T(centre.x), T(centre.y), T(centre.z)), {T(d[0]), T(d[1]), T(d[2])}};
+            ++rays;
+            if (!top.closest_hit(ray)) ++case_misses;
+        }
+        INFO(name);
+        CHECK(case_misses == 0);
+        misses += case_misses;
+    }
+    INFO(rays << " rays");
+    CHECK(misses == 0);
+}
+
+TEMPLATE_TEST_CASE("instances: singular, non-finite and non-affine transforms are rejected at build, naming the "
+                   "instance",
+                   "[instances]", float, double) {
+    using T = TestType;
+    const Tree<T> tree(bvh_support::icosphere<T>(1));
+    const Tree<T> empty;
+    const glm::mat<4, 4, T> identity(T(1));
+    const auto with = [&](glm::mat<4, 4, T> bad, const Tree<T>* bad_tree = nullptr) {
+        std::vector<bvh::Instance<Tree<T>>> instances(4, {&tree, identity, 0});
+        instances[2] = {bad_tree ? bad_tree : &tree, bad, 0};
+        return build_error<T>(instances);
+    };
+    CHECK(with(identity).empty());
+    auto m = identity;
+    m[1] = glm::vec<4, T>(0);  // a zero column
+    CHECK(with(m) == "bvh::Bvh: primitive 2: the transform is not invertible");
+    m = identity;
+    m[2] = m[0] + m[1];  // dependent columns
+    m[2][3] = 0;
+    CHECK(with(m) == "bvh::Bvh: primitive 2: the transform is not invertible");
+    for (const T bad : {std::numeric_limits<T>::quiet_NaN(), std::numeric_limits<T>::infinity()}) {
+        m = identity;
+        m[3][1] = bad;
+        CHECK(with(m) == "bvh::Bvh: primitive 2: the transform has a non-finite entry");
+        m = identity;
+        m[0][0] = bad;
+        CHECK(with(m) == "bvh::Bvh: primitive 2: the transform has a non-finite entry");
+    }
+    m = identity;
+    m[2][3] = T(0.5);  // projective
+    CHECK(with(m) == "bvh::Bvh: primitive 2: the transform is not affine (its last row must be 0 0 0 1)");
+    m = identity;
+    m[3][3] = 2;
+    CHECK(with(m) == "bvh::Bvh: primitive 2: the transform is not affine (its last row must be 0 0 0 1)");
+    CHECK(with(identity, &empty) == "bvh::Bvh: primitive 2: the instance's tree is empty");
+    std::vector<bvh::Instance<Tree<T>>> null_tree = {{nullptr, identity, 0}};
+    CHECK(build_error<T>(null_tree) == "bvh::Bvh: primitive 0: the instance has no tree");
+
+    // refit rejects alike and keeps the tree.
+    std::vector<bvh::Instance<Tree<T>>> instances(3, {&tree, identity, 0});
+    instances[1].transform[3] = glm::vec<4, T>(5, 0, 0, 1);
+    Top<T> top(instances);
+    auto moved = instances;
+    moved[1].transform[0][0] = 0;
+    moved[1].transform[0][1] = 0;
+    moved[1].transform[0][2] = 0;
+    CHECK_THROWS_AS(top.refit(moved), std::invalid_argument);
+    const bvh::Ray<T> ray{{5, 0, -5}, {0, 0, 1}};
+    REQUIRE(top.closest_hit(ray));
+    CHECK(top.closest_hit(ray)->instance == 1);
+}
+
+TEMPLATE_TEST_CASE("instances: refit moves instances, and each query follows the new transforms", "[instances]", float,
+                   double) {
+    using T = TestType;
+    World<T> world({bvh_support::icosphere<T>(2, 1.0)});
+    bvh_support::Random random(31);
+    for (int i = 0; i < 40; ++i) world.add(0, random_placement<T>(random, 6, 0.5, 1.2));
+    Top<T> top(world.instances);
+    for (auto& instance : world.instances) instance = {instance.tree, random_placement<T>(random, 6, 0.5, 1.2).transform, instance.id};
+    top.refit(world.instances);
+    report<T>("40 instances after refit", judge_rays(world, top, test_rays(top.bounds(), 1500, 9), 64));
+}
+
+TEMPLATE_TEST_CASE("instances: one bottom tree shared by many instances; the top tree costs O(instances)",
+                   "[instances]", float, double) {
+    using T = TestType;
+    const Tree<T> tree(bvh_support::icosphere<T>(5));  // 20480 triangles
+    const std::size_t bottom = tree.stats().memory_bytes;
+    std::vector<double> per_instance;
+    for (const std::size_t n : {1000u, 4000u, 16000u}) {
+        std::vector<bvh::Instance<Tree<T>>> instances;
+        for (std::size_t i = 0; i < n; ++i) {
+            glm::mat<4, 4, T> m(T(1));
+            m[3] = glm::vec<4, T>(T(3 * (i % 100)), T(3 * (i / 100)), 0, 1);
+            instances.push_back({&tree, m, std::uint32_t(i)});
+        }
+        const Top<T> top(instances);
+        const std::size_t bytes = top.stats().memory_bytes;
+        per_instance.push_back(double(bytes) / double(n));
+        INFO(n << " instances: " << bytes << " bytes, bottom tree " << bottom);
+        if (n == 1000) CHECK(bytes < bottom);  // the bottom tree is not counted (nor copied)
+        // Every instance answers, under its own index.
+        std::size_t wrong = 0;
+        for (std::size_t i = 0; i < n; i += 7) {
+            const bvh::Ray<T> ray{{T(3 * (i % 100)), T(3 * (i / 100)), T(-5)}, {0, 0, 1}};
+            const auto hit = top.closest_hit(ray);
+            wrong += !hit || hit->instance != i || !(std::abs(hit->t - T(4)) < T(1e-3));
+        }
+        CHECK(wrong == 0);
+    }
+    INFO("bytes per instance: " << per_instance[0] << ", " << per_instance[1] << ", " << per_instance[2]);
+    // Linear: the same cost per instance (within 25 %) at 1000 and 16000 instances; a bottom
+    // tree counted once would add bottom / 1000 bytes per instance at 1000.
+    CHECK(per_instance[2] < 1.25 * per_instance[0]);
+    CHECK(per_instance[0] < 1.25 * per_instance[2]);
+    CHECK(per_instance[2] < 4 * sizeof(bvh::Instance<Tree<T>>));
+}
