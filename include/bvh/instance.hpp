@@ -5,6 +5,7 @@
 /// costs O(instances) whatever the meshes hold. Rays are taken into object space once per
 /// instance visit and traced through the bottom tree there.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <limits>
