@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <optional>
@@ -52,9 +53,11 @@ using InstanceWide = std::conditional_t<std::is_same_v<T, float>, double, long d
 /// inverse.
 template <class T>
 const char* transform_problem(const glm::mat<4, 4, T>& m) {
+    // inf * 0 and NaN * 0 are NaN: one test for all 16 entries, no branch per entry.
+    T zero = 0;
     for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r)
-            if (!std::isfinite(m[c][r])) return "the transform has a non-finite entry";
+        for (int r = 0; r < 4; ++r) zero += m[c][r] * T(0);
+    if (zero != 0) return "the transform has a non-finite entry";
     if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
         return "the transform is not affine (its last row must be 0 0 0 1)";
     using W = InstanceWide<T>;
@@ -120,37 +123,54 @@ struct Instance {
     glm::mat<3, 3, std::conditional_t<std::is_same_v<Scalar, float>, double, Scalar>> inverse{
         std::conditional_t<std::is_same_v<Scalar, float>, double, Scalar>(0)};
 
-    /// The box of the bottom tree's box transformed: its 8 corners mapped in Wide, each
-    /// coordinate moved outward by a bound of that rounding, then rounded outward to Scalar,
-    /// so that it contains the exact image of every bottom primitive. Throws
-    /// std::invalid_argument for a null or empty tree or a bad transform (see above).
+    /// The box of the bottom tree's box transformed, as centre M c + b and half extent |M| h
+    /// (Arvo 1990: exactly the box of the transformed box), in Wide, each side moved outward
+    /// by a bound of that rounding and rounded outward to Scalar, so that it contains the exact
+    /// image of every bottom primitive. Throws std::invalid_argument for a null or empty tree
+    /// or a bad transform (see above).
     Aabb<Scalar> bounds() const {
         if (const char* problem = detail::transform_problem(transform)) throw std::invalid_argument(problem);
         if (!tree) throw std::invalid_argument("the instance has no tree");
         const Aabb<Scalar> local = tree->bounds();
         if (local.empty()) throw std::invalid_argument("the instance's tree is empty");
-        // Four terms summed: at most 3 roundings of the sum and 1 of each product, each
-        // relative to the sum of magnitudes; 8 units of Wide cover them with room.
-        constexpr Wide pad = 8 * std::numeric_limits<Wide>::epsilon();
-        Vec3<Scalar> lo(std::numeric_limits<Scalar>::infinity()), hi(-std::numeric_limits<Scalar>::infinity());
-        for (int corner = 0; corner < 8; ++corner) {
-            const Wide p[3] = {Wide(corner & 1 ? local.max.x : local.min.x), Wide(corner & 2 ? local.max.y : local.min.y),
-                               Wide(corner & 4 ? local.max.z : local.min.z)};
-            for (int r = 0; r < 3; ++r) {
-                Wide x = Wide(transform[3][r]), magnitude = std::abs(x);
-                for (int c = 0; c < 3; ++c) {
-                    const Wide term = Wide(transform[c][r]) * p[c];
-                    x += term;
-                    magnitude += std::abs(term);
-                }
-                lo[r] = std::min(lo[r], detail::round_outward<Scalar>(x - pad * magnitude, false));
-                hi[r] = std::max(hi[r], detail::round_outward<Scalar>(x + pad * magnitude, true));
-            }
+        // Each side is a sum of 7 terms (and c, h each rounded once), every rounding relative
+        // to the sum of their magnitudes: 16 units of Wide cover them with room.
+        constexpr Wide pad = 16 * std::numeric_limits<Wide>::epsilon();
+        Wide c[3], h[3];
+        for (int a = 0; a < 3; ++a) {
+            c[a] = (Wide(local.min[a]) + Wide(local.max[a])) / 2;
+            h[a] = (Wide(local.max[a]) - Wide(local.min[a])) / 2;
         }
-        return {lo, hi};
+        Aabb<Scalar> box;
+        for (int r = 0; r < 3; ++r) {
+            Wide centre = Wide(transform[3][r]), radius = 0, magnitude = std::abs(centre);
+            for (int a = 0; a < 3; ++a) {
+                const Wide m = Wide(transform[a][r]), term = m * c[a];
+                centre += term;
+                radius += std::abs(m) * h[a];
+                magnitude += std::abs(term);
+            }
+            magnitude += radius;
+            box.min[r] = detail::round_outward<Scalar>(centre - radius - pad * magnitude, false);
+            box.max[r] = detail::round_outward<Scalar>(centre + radius + pad * magnitude, true);
+        }
+        return box;
     }
-    /// The centre of bounds().
-    Vec3<Scalar> centroid() const { return bounds().center(); }
+    /// The centre of bounds(), as the image of the bottom box's centre: an affine map takes the
+    /// box to a parallelepiped symmetric about that point, so its box is too (equal up to one
+    /// rounding, and a quarter of the work of bounds()).
+    /// (The tree's validation calls bounds() first, which rejects what this does not check.)
+    Vec3<Scalar> centroid() const {
+        if (!tree || tree->empty()) return Vec3<Scalar>(0);
+        const Aabb<Scalar> local = tree->bounds();
+        const Wide p[3] = {(Wide(local.min.x) + Wide(local.max.x)) / 2, (Wide(local.min.y) + Wide(local.max.y)) / 2,
+                           (Wide(local.min.z) + Wide(local.max.z)) / 2};
+        Vec3<Scalar> c;
+        for (int r = 0; r < 3; ++r)
+            c[r] = Scalar(Wide(transform[0][r]) * p[0] + Wide(transform[1][r]) * p[1] + Wide(transform[2][r]) * p[2] +
+                          Wide(transform[3][r]));
+        return c;
+    }
 
     /// Fills `inverse` from `transform` (called by the top-level build and refit after
     /// bounds() accepted the transform). An instance that was not prepared hits nothing.
@@ -189,5 +209,10 @@ struct Instance {
     /// Whether the bottom tree is hit along the world ray (its any_hit: stops at the first hit).
     bool any_hit(const Ray<Scalar>& ray) const { return tree->any_hit(to_object(ray)); }
 };
+
+/// A top tree tests each instance by its own box: one per leaf (against 4 per leaf, 16 bunnies:
+/// primary rays 30 % faster, incoherent 17 %; bench/instances.cpp).
+template <class Tree>
+inline constexpr std::size_t default_max_leaf_size<Instance<Tree>> = 1;
 
 }  // namespace bvh

@@ -17,6 +17,7 @@
 ///   void prepare() noexcept;                 // called by build and refit on the tree's own copy
 ///                                            // of each primitive once it passed validation
 
+#include <cstddef>
 #include <optional>
 #include <type_traits>
 #include <utility>
@@ -79,6 +80,11 @@ template <class P>
 struct has_prepare<P, std::void_t<decltype(std::declval<P&>().prepare())>> : std::true_type {};
 
 }  // namespace detail
+
+/// The default leaf cap of a Bvh over P: 4 (a triangle pack), 1 for instances (instance.hpp),
+/// whose test is a whole bottom-level query that the top level's box test should cull one by one.
+template <class P>
+inline constexpr std::size_t default_max_leaf_size = 4;
 
 /// Checks that `P` can be stored in a Bvh; fails to compile with a message naming what is missing.
 template <class P>

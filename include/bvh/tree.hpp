@@ -106,10 +106,12 @@ private:
 }  // namespace detail
 
 /// A BVH over `Primitive` (see primitive.hpp), split by `SplitPolicy` (see split/split.hpp),
-/// with at most `MaxLeafTriangles` primitives per leaf, traversed through nodes of `Width`
+/// with at most `MaxLeafTriangles` primitives per leaf (4, or 1 for instances: see
+/// default_max_leaf_size), traversed through nodes of `Width`
 /// (2, 4 or 8) children. Only the constructor and rebuild() change it; const member functions
 /// may be called from many threads at once.
-template <class Primitive, class SplitPolicy = BinnedSahSplit<>, std::size_t MaxLeafTriangles = 4,
+template <class Primitive, class SplitPolicy = BinnedSahSplit<>,
+          std::size_t MaxLeafTriangles = default_max_leaf_size<Primitive>,
           int Width = default_width<typename Primitive::Scalar>>
 class Bvh {
     static_assert(check_primitive<Primitive>());
