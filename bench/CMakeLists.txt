@@ -41,6 +41,13 @@ if(BVH_BENCH_NATIVE)
     target_compile_options(bvh_animate PRIVATE -march=native)
 endif()
 
+# Instanced scenes: our top-level tree of instances against Embree's instances.
+add_executable(bvh_instances instances.cpp)
+target_link_libraries(bvh_instances PRIVATE bvh_support)
+if(BVH_BENCH_NATIVE)
+    target_compile_options(bvh_instances PRIVATE -march=native)
+endif()
+
 # The same probe compiled with the project's flags alone (no -march): what a renderer built
 # for baseline x86-64 gets through the run-time ISA dispatch. run.sh runs both.
 add_executable(bvh_trace_probe_baseline trace_probe.cpp)
@@ -56,6 +63,8 @@ if(embree_FOUND)
     target_compile_definitions(bvh_trace_probe PRIVATE BVH_HAVE_EMBREE=1)
     target_link_libraries(bvh_animate PRIVATE embree)
     target_compile_definitions(bvh_animate PRIVATE BVH_HAVE_EMBREE=1)
+    target_link_libraries(bvh_instances PRIVATE embree)
+    target_compile_definitions(bvh_instances PRIVATE BVH_HAVE_EMBREE=1)
 else()
     message(STATUS "bvh_bench: Embree 3 not found, measuring our trees only")
 endif()

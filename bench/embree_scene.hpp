@@ -80,6 +80,8 @@ public:
 
     /// Builds the acceleration structure (or refits it, see the constructor).
     void commit() { rtcCommitScene(scene_); }
+    /// The Embree scene (to instance it, bench/instances.cpp).
+    RTCScene get() const { return scene_; }
 
     /// New positions for the same triangles; commit() then rebuilds or refits.
     void move(const Triangles& triangles) {
