@@ -13,7 +13,8 @@
 ///   using hit_type = ...;                    // what intersect returns in its optional, and
 ///                                            // closest_hit too (default Hit<Scalar>); the tree
 ///                                            // stamps the input index with set_input_index(hit, id)
-///   bool any_hit(const Ray<Scalar>&) const;  // used by any_hit instead of intersect
+///   bool any_hit(const Ray<Scalar>&) const;  // used by any_hit instead of intersect (unless
+///                                            // the primitive takes a WatertightRay)
 ///   void prepare() noexcept;                 // called by build and refit on the tree's own copy
 ///                                            // of each primitive once it passed validation
 

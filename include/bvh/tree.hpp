@@ -391,7 +391,7 @@ private:
             const void* address(std::uint32_t first) const { return storage.address(first); }
             bool operator()(std::uint32_t first, std::uint32_t count, Scalar& tmax) {
                 const bool stop = storage.for_each_in_leaf(first, count, [&](const Primitive& p, std::uint32_t id) {
-                    if constexpr (Any && has_any_hit_v<Primitive>) {
+                    if constexpr (Any && has_any_hit_v<Primitive> && std::is_same_v<Prepared, Ray<Scalar>>) {
                         if (!p.any_hit(prepared)) return false;
                         best = HitType{};
                         return true;
