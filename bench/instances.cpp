@@ -64,8 +64,14 @@ std::vector<Placement> instanced16(const Triangles& mesh) {
     const bvh::Aabb<float> box = bvh_support::bounds_of(mesh);
     const bvh::Vec3<double> center(box.center()), extent(box.extent());
     const double spacing = 0.7 * std::max(extent.x, extent.z);
-    const std::array<std::array<double, 2>, 8> turns = {
-        {{1, 0}, {0.6, 0.8}, {0.8, -0.6}, {5.0 / 13, 12.0 / 13}, {-12.0 / 13, 5.0 / 13}, {-0.6, -0.8}, {8.0 / 17, -15.0 / 17}, {-1, 0}}};
+    const std::array<std::array<double, 2>, 8> turns = {{{1, 0},
+                                                         {0.6, 0.8},
+                                                         {0.8, -0.6},
+                                                         {5.0 / 13, 12.0 / 13},
+                                                         {-12.0 / 13, 5.0 / 13},
+                                                         {-0.6, -0.8},
+                                                         {8.0 / 17, -15.0 / 17},
+                                                         {-1, 0}}};
     std::vector<Placement> result;
     for (int k = 0; k < 16; ++k) {
         const double c = turns[k % 8][0], s = (k < 8 ? 1 : -1) * turns[k % 8][1], scale = 1 + k / 32.0;
@@ -215,9 +221,9 @@ void run_scene(const char* name, const Setup& setup, const std::vector<Placement
     EmbreeInstances embree(setup.device, setup.embree_meshes, placements);
     embree.commit();
 #endif
-    std::printf("%s: %zu instances, top tree %zu bytes (%.0f per instance), %zu x %zu rays, medians of %d rounds\n", name,
-                placements.size(), top.stats().memory_bytes, double(top.stats().memory_bytes) / double(placements.size()),
-                side, side, rounds);
+    std::printf("%s: %zu instances, top tree %zu bytes (%.0f per instance), %zu x %zu rays, medians of %d rounds\n",
+                name, placements.size(), top.stats().memory_bytes,
+                double(top.stats().memory_bytes) / double(placements.size()), side, side, rounds);
     for (int set = 0; set < 3; ++set) {
         const Rays& rays = sets[std::size_t(set)];
         std::vector<double> ours, theirs, ratios;
@@ -237,8 +243,9 @@ void run_scene(const char* name, const Setup& setup, const std::vector<Placement
         std::printf("  %-19s %7zu rays %7zu hits  ours %6.2f Mrays/s", names[set], rays.size(), hits,
                     n / median(ours) * 1e-6);
 #ifdef BVH_HAVE_EMBREE
-        std::printf("  Embree %6.2f Mrays/s  ratio %.2f (rounds %.2f..%.2f)%s", n / median(theirs) * 1e-6, median(ratios),
-                    *std::min_element(ratios.begin(), ratios.end()), *std::max_element(ratios.begin(), ratios.end()),
+        std::printf("  Embree %6.2f Mrays/s  ratio %.2f (rounds %.2f..%.2f)%s", n / median(theirs) * 1e-6,
+                    median(ratios), *std::min_element(ratios.begin(), ratios.end()),
+                    *std::max_element(ratios.begin(), ratios.end()),
                     embree_hits == hits ? "" : "  (hit counts differ)");
 #endif
         std::printf("\n");
@@ -253,10 +260,14 @@ int main(int argc, char** argv) try {
     int rounds = 11;
     for (int i = 1; i < argc; ++i) {
         const std::string arg = argv[i];
-        if (arg == "--side" && i + 1 < argc) side = std::stoul(argv[++i]);
-        else if (arg == "--rounds" && i + 1 < argc) rounds = std::max(1, std::stoi(argv[++i]));
-        else if (arg == "--instances" && i + 1 < argc) count = std::stoul(argv[++i]);
-        else paths.push_back(arg);
+        if (arg == "--side" && i + 1 < argc)
+            side = std::stoul(argv[++i]);
+        else if (arg == "--rounds" && i + 1 < argc)
+            rounds = std::max(1, std::stoi(argv[++i]));
+        else if (arg == "--instances" && i + 1 < argc)
+            count = std::stoul(argv[++i]);
+        else
+            paths.push_back(arg);
     }
     if (paths.empty()) paths.push_back("scenes/stanford-bunny.off");
     std::vector<Triangles> meshes;

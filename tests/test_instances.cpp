@@ -106,7 +106,8 @@ struct World {
     }
     /// The brute force's origin: the first instance's translation.
     bvh::Vec3<Wide> shift() const {
-        return {Wide(instances[0].transform[3][0]), Wide(instances[0].transform[3][1]), Wide(instances[0].transform[3][2])};
+        return {Wide(instances[0].transform[3][0]), Wide(instances[0].transform[3][1]),
+                Wide(instances[0].transform[3][2])};
     }
     /// Every instance's triangles in world space minus shift().
     std::vector<bvh::Triangle<Wide>> world_triangles() {
@@ -167,14 +168,15 @@ Agreement judge_rays(World<T>& world, const Top<T>& top, const std::vector<bvh::
                 ++a.wrong_index;
                 continue;
             }
-            as_wide = bvh::Hit<Wide>{world.first[hit->instance] + hit->primitive, Wide(hit->t), Wide(hit->u), Wide(hit->v)};
+            as_wide =
+                bvh::Hit<Wide>{world.first[hit->instance] + hit->primitive, Wide(hit->t), Wide(hit->u), Wide(hit->v)};
         }
         const auto verdict = reference.judge(wide_ray, ref, as_wide, tolerance);
         if (verdict != bvh_support::Verdict::agree && verdict != bvh_support::Verdict::excused) ++a.wrong_closest;
         if (verdict == bvh_support::Verdict::agree && hit) {
-            const Wide length = std::sqrt(wide_ray.direction.x * wide_ray.direction.x +
-                                          wide_ray.direction.y * wide_ray.direction.y +
-                                          wide_ray.direction.z * wide_ray.direction.z);
+            const Wide length =
+                std::sqrt(wide_ray.direction.x * wide_ray.direction.x + wide_ray.direction.y * wide_ray.direction.y +
+                          wide_ray.direction.z * wide_ray.direction.z);
             // Times |cos|: a grazing ray meets the plane at an ill-conditioned t (the judge allows 1 / cos).
             const Wide e = std::abs(Wide(hit->t) - ref.t) * length * std::max(ref.cosine, Wide(1e-4)) / scale / u;
             a.max_t_error = std::max(a.max_t_error, e);
@@ -206,8 +208,8 @@ void report(const char* what, const Agreement& a) {
     CHECK(a.wrong_closest == 0);
     CHECK(a.wrong_any == 0);
     // Measured figures for docs/precision.md (t error relative to |o - c| + extent).
-    std::printf("[instances] %s %s: max |t - t_ref| |d| |cos| = %.2f u (|o - c| + extent)\n", test::scalar_name<T>(), what,
-                double(a.max_t_error));
+    std::printf("[instances] %s %s: max |t - t_ref| |d| |cos| = %.2f u (|o - c| + extent)\n", test::scalar_name<T>(),
+                what, double(a.max_t_error));
 }
 
 /// The four placements of the contract: rotation, non-uniform scale, mirror, far translation.
@@ -240,9 +242,10 @@ std::string build_error(const std::vector<bvh::Instance<Tree<T>>>& instances) {
 
 }  // namespace
 
-TEMPLATE_TEST_CASE("instances: a closed mesh under rotation, non-uniform scale, mirror and a 1e6 translation agrees "
-                   "with a long-double brute force",
-                   "[instances]", float, double) {
+TEMPLATE_TEST_CASE(
+    "instances: a closed mesh under rotation, non-uniform scale, mirror and a 1e6 translation agrees "
+    "with a long-double brute force",
+    "[instances]", float, double) {
     using T = TestType;
     for (const auto& [name, placement] : contract_placements<T>()) {
         World<T> world({bvh_support::icosphere<T>(3, 1.0, {0.1, -0.2, 0.3})});
@@ -291,7 +294,8 @@ TEMPLATE_TEST_CASE("instances: many instances of two meshes with random transfor
             if (world.instances[i].bounds().overlaps(region)) expected.insert(i);
         const bvh::Aabb<Wide> wide_region{widen(region.min) - world.shift(), widen(region.max) - world.shift()};
         for (const std::uint32_t k : reference.query(bvh::Aabb<Wide>{wide_region}))
-            touched.insert(std::uint32_t(std::upper_bound(world.first.begin(), world.first.end(), k) - world.first.begin() - 1));
+            touched.insert(
+                std::uint32_t(std::upper_bound(world.first.begin(), world.first.end(), k) - world.first.begin() - 1));
         wrong_sets += found != expected;
         for (const std::uint32_t i : touched) missing += !found.count(i);
     }
@@ -324,8 +328,8 @@ TEMPLATE_TEST_CASE("instances: rays through every vertex and edge of a closed me
             const auto to_t = [](const bvh::Vec3<Wide>& p) { return bvh::Vec3<T>(T(p.x), T(p.y), T(p.z)); };
             // Outwards from the centre through the target, and inwards from outside through it:
             // both cross the closed surface, whatever the rounding of the ray's transform.
-            for (const bvh::Ray<T>& ray : {bvh::Ray<T>{to_t(centre), to_t(out)},
-                                           bvh::Ray<T>{to_t(centre + out * 3.0L), to_t(-out)}}) {
+            for (const bvh::Ray<T>& ray :
+                 {bvh::Ray<T>{to_t(centre), to_t(out)}, bvh::Ray<T>{to_t(centre + out * 3.0L), to_t(-out)}}) {
                 ++rays;
                 if (!top.closest_hit(ray) || !top.any_hit(ray)) ++case_misses;
             }
@@ -344,9 +348,10 @@ TEMPLATE_TEST_CASE("instances: rays through every vertex and edge of a closed me
     CHECK(misses == 0);
 }
 
-TEMPLATE_TEST_CASE("instances: singular, non-finite and non-affine transforms are rejected at build, naming the "
-                   "instance",
-                   "[instances]", float, double) {
+TEMPLATE_TEST_CASE(
+    "instances: singular, non-finite and non-affine transforms are rejected at build, naming the "
+    "instance",
+    "[instances]", float, double) {
     using T = TestType;
     const Tree<T> tree(bvh_support::icosphere<T>(1));
     const Tree<T> empty;
@@ -403,7 +408,8 @@ TEMPLATE_TEST_CASE("instances: refit moves instances, and each query follows the
     bvh_support::Random random(31);
     for (int i = 0; i < 40; ++i) world.add(0, random_placement<T>(random, 6, 0.5, 1.2));
     Top<T> top(world.instances);
-    for (auto& instance : world.instances) instance = {instance.tree, random_placement<T>(random, 6, 0.5, 1.2).transform, instance.id};
+    for (auto& instance : world.instances)
+        instance = {instance.tree, random_placement<T>(random, 6, 0.5, 1.2).transform, instance.id};
     top.refit(world.instances);
     report<T>("40 instances after refit", judge_rays(world, top, test_rays(top.bounds(), 1500, 9), 64));
 }

@@ -113,9 +113,9 @@ struct Instance {
     static_assert(std::is_same_v<typename Tree::HitType, Hit<Scalar>>,
                   "the bottom tree of an Instance must answer closest_hit with Hit<Scalar>");
 
-    const Tree* tree = nullptr;                 ///< shared bottom-level tree
-    glm::mat<4, 4, Scalar> transform{Scalar(1)}; ///< object to world, affine
-    std::uint32_t id = 0;                        ///< the caller's, not used by the library
+    const Tree* tree = nullptr;                   ///< shared bottom-level tree
+    glm::mat<4, 4, Scalar> transform{Scalar(1)};  ///< object to world, affine
+    std::uint32_t id = 0;                         ///< the caller's, not used by the library
 
     /// World to object, linear part, filled by prepare(); object = inverse * (world - transform[3]).
     /// Kept in double for float (a ray transformed in float would lose the bits that a
