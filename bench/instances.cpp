@@ -11,8 +11,6 @@
 // figures are medians of each side's times and of the per-round ratios (one-thread CPU time),
 // as in trace_probe.cpp. Last, the top-level build time of the N instances, ours and Embree's.
 
-#include <time.h>
-
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -28,6 +26,7 @@
 #include <bvh/mesh.hpp>
 #include <bvh_support/scenes.hpp>
 
+#include "cpu_time.hpp"
 #include "rays.hpp"
 #ifdef BVH_HAVE_EMBREE
 #include "embree_scene.hpp"
@@ -35,22 +34,14 @@
 
 namespace {
 
+using bench::median;
+using bench::thread_seconds;
+
 using Rays = std::vector<bvh::Ray<float>>;
 using Triangles = std::vector<bvh::Triangle<float>>;
 using Tree = bvh::Bvh<bvh::Triangle<float>>;
 using Instance = bvh::Instance<Tree>;
 using Top = bvh::Bvh<Instance>;
-
-double thread_seconds() {
-    timespec now{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &now);
-    return double(now.tv_sec) + 1e-9 * double(now.tv_nsec);
-}
-
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v[v.size() / 2];
-}
 
 /// A placement of mesh `mesh`: object to world.
 struct Placement {

@@ -65,6 +65,15 @@ if [ -x "$animate" ]; then
     [ -f "$scene" ] || scene=$here/../scenes/stanford-bunny.off
     "$animate" "$scene" 100 128 "$out/animate.csv" | tee "$out/animate.txt"
 fi
+# Instances: 16 bunnies and a 10,000-instance forest of three meshes against Embree's
+# instances, and the top-level build (instances.txt).
+instances=$build/bench/bvh_instances
+if [ -x "$instances" ]; then
+    scenes_dir=${BVH_SCENES_DIR:-$here/../../shared/scenes}
+    meshes=("$here/../scenes/stanford-bunny.off")
+    for m in armadillo fandisk_large; do [ -f "$scenes_dir/$m.off" ] && meshes+=("$scenes_dir/$m.off"); done
+    "$instances" "${meshes[@]}" --rounds 15 | tee "$out/instances.txt"
+fi
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/machine.txt"
 echo "run time: $(( $(date +%s) - start )) s" >> "$out/machine.txt"
 
