@@ -30,6 +30,11 @@ endif()
 # A broken builder can loop instead of crashing: fail such a case after 5 minutes.
 catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 
+# Build checks: headers alone, consumer projects, strict and variant builds, compile-fail
+# diagnostics. They test how the code compiles, not how it runs, so a second build of the
+# suite (the sanitizer stage of .ci/run) may leave them out with BVH_TEST_BUILD_CHECKS=OFF.
+option(BVH_TEST_BUILD_CHECKS "Build and run the build checks (headers alone, consumers, strict builds, diagnostics)" ON)
+if(BVH_TEST_BUILD_CHECKS)
 # Each public header compiles on its own: one translation unit per header.
 file(GLOB_RECURSE BVH_HEADERS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR}/include
     ${PROJECT_SOURCE_DIR}/include/bvh/*.hpp)
@@ -114,3 +119,4 @@ target_link_libraries(bvh_diagnostic_0 PRIVATE bvh::bvh)
 target_compile_definitions(bvh_diagnostic_0 PRIVATE BVH_DIAGNOSTIC=0)
 # Tests that run the build tool in this build tree must not run at the same time.
 set_tests_properties(${BVH_BUILD_DIR_TESTS} PROPERTIES RESOURCE_LOCK bvh_build_tree)
+endif()

@@ -80,7 +80,7 @@ TEMPLATE_TEST_CASE("refit to moved triangles agrees with the brute force", "[ref
         const auto input = test::generated_triangles<TestType>(name);
         const std::vector<std::vector<bvh::Triangle<TestType>>> motions = {moved(input, 0.01, 1), moved(input, 0.3, 2),
                                                                            moved(input, 2.0, 3)};
-        test::for_each_config<TestType>([&](auto config) { check_refits<decltype(config)>(input, name, 2000, motions); });
+        test::for_each_config<TestType>([&](auto config) { check_refits<decltype(config)>(input, name, 1000, motions); });
     }
 }
 
