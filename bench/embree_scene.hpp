@@ -21,6 +21,36 @@
 
 namespace bench {
 
+/// Our ray as Embree's.
+inline void set_embree_ray(RTCRay& ray, const bvh::Ray<float>& r) {
+    ray.org_x = r.origin.x, ray.org_y = r.origin.y, ray.org_z = r.origin.z;
+    ray.dir_x = r.direction.x, ray.dir_y = r.direction.y, ray.dir_z = r.direction.z;
+    ray.tnear = r.tmin, ray.tfar = r.tmax, ray.time = 0, ray.mask = ~0u, ray.id = 0, ray.flags = 0;
+}
+
+/// rtcIntersect1 on `scene`: the ray and hit records, or nothing.
+inline std::optional<RTCRayHit> embree_intersect(RTCScene scene, const bvh::Ray<float>& r) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit ray_hit;
+    set_embree_ray(ray_hit.ray, r);
+    ray_hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    ray_hit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &context, &ray_hit);
+    if (ray_hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+    return ray_hit;
+}
+
+/// rtcOccluded1 on `scene`: true when anything is hit in [tmin, tmax].
+inline bool embree_occluded(RTCScene scene, const bvh::Ray<float>& r) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRay ray;
+    set_embree_ray(ray, r);
+    rtcOccluded1(scene, &context, &ray);
+    return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
+}
+
 /// An Embree device that counts the bytes it has allocated.
 class EmbreeDevice {
 public:
@@ -93,26 +123,13 @@ public:
 
     /// rtcIntersect1: the nearest hit, with Hit::primitive the input triangle index.
     std::optional<bvh::Hit<float>> closest_hit(const bvh::Ray<float>& r) const {
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        RTCRayHit ray_hit;
-        set_ray(ray_hit.ray, r);
-        ray_hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        ray_hit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene_, &context, &ray_hit);
-        if (ray_hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-        return bvh::Hit<float>{ray_hit.hit.primID, ray_hit.ray.tfar, ray_hit.hit.u, ray_hit.hit.v};
+        const auto h = embree_intersect(scene_, r);
+        if (!h) return std::nullopt;
+        return bvh::Hit<float>{h->hit.primID, h->ray.tfar, h->hit.u, h->hit.v};
     }
 
     /// rtcOccluded1: true when anything is hit in [tmin, tmax].
-    bool any_hit(const bvh::Ray<float>& r) const {
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        RTCRay ray;
-        set_ray(ray, r);
-        rtcOccluded1(scene_, &context, &ray);
-        return ray.tfar < 0;  // Embree sets tfar to -inf on a hit
-    }
+    bool any_hit(const bvh::Ray<float>& r) const { return embree_occluded(scene_, r); }
 
 private:
     void write_vertices(const Triangles& triangles) {
@@ -121,21 +138,6 @@ private:
             for (int k = 0; k < 3; ++k)
                 for (int axis = 0; axis < 3; ++axis) vertices_[9 * i + 3 * k + axis] = (*p[k])[axis];
         }
-    }
-
-    static void set_ray(RTCRay& ray, const bvh::Ray<float>& r) {
-        ray.org_x = r.origin.x;
-        ray.org_y = r.origin.y;
-        ray.org_z = r.origin.z;
-        ray.dir_x = r.direction.x;
-        ray.dir_y = r.direction.y;
-        ray.dir_z = r.direction.z;
-        ray.tnear = r.tmin;
-        ray.tfar = r.tmax;
-        ray.time = 0;
-        ray.mask = ~0u;
-        ray.id = 0;
-        ray.flags = 0;
     }
 
     RTCScene scene_;

@@ -49,35 +49,31 @@ struct Placement {
     glm::mat4 transform;
 };
 
-/// bench::instanced16's placements of `mesh` (its triangles there are these transforms applied
-/// in double and rounded): about the box centre scaled by 1 + k/32, turned about y, offset.
+/// The object-to-world matrix of the linear map `m` ([row][column]) about `center`, then
+/// `offset`: x -> m (x - center) + offset.
+glm::mat4 placement_matrix(const double (&m)[3][3], const bvh::Vec3<double>& center, const bvh::Vec3<double>& offset) {
+    glm::mat4 t(1.0f);
+    for (int r = 0; r < 3; ++r) {
+        double translation = offset[r];
+        for (int col = 0; col < 3; ++col) {
+            t[col][r] = float(m[r][col]);
+            translation -= m[r][col] * center[col];
+        }
+        t[3][r] = float(translation);
+    }
+    return t;
+}
+
+/// bench::instanced16's placements of `mesh` (bench::instanced16_placement; its triangles there
+/// are these transforms applied in double and rounded).
 std::vector<Placement> instanced16(const Triangles& mesh) {
     const bvh::Aabb<float> box = bvh_support::bounds_of(mesh);
-    const bvh::Vec3<double> center(box.center()), extent(box.extent());
-    const double spacing = 0.7 * std::max(extent.x, extent.z);
-    const std::array<std::array<double, 2>, 8> turns = {{{1, 0},
-                                                         {0.6, 0.8},
-                                                         {0.8, -0.6},
-                                                         {5.0 / 13, 12.0 / 13},
-                                                         {-12.0 / 13, 5.0 / 13},
-                                                         {-0.6, -0.8},
-                                                         {8.0 / 17, -15.0 / 17},
-                                                         {-1, 0}}};
     std::vector<Placement> result;
     for (int k = 0; k < 16; ++k) {
-        const double c = turns[k % 8][0], s = (k < 8 ? 1 : -1) * turns[k % 8][1], scale = 1 + k / 32.0;
-        const double m[3][3] = {{c * scale, 0, s * scale}, {0, scale, 0}, {-s * scale, 0, c * scale}};  // [row][col]
-        const double offset[3] = {spacing * (k % 4), 0, spacing * (k / 4)};
-        glm::mat4 t(1.0f);
-        for (int r = 0; r < 3; ++r) {
-            double translation = offset[r];
-            for (int col = 0; col < 3; ++col) {
-                t[col][r] = float(m[r][col]);
-                translation -= m[r][col] * center[col];
-            }
-            t[3][r] = float(translation);
-        }
-        result.push_back({0, t});
+        const bench::Instanced16Placement at = bench::instanced16_placement(k, box);
+        const double c = at.cos * at.scale, s = at.sin * at.scale;
+        const double m[3][3] = {{c, 0, s}, {0, at.scale, 0}, {-s, 0, c}};
+        result.push_back({0, placement_matrix(m, bvh::Vec3<double>(box.center()), at.offset)});
     }
     return result;
 }
@@ -99,17 +95,8 @@ std::vector<Placement> forest(const std::vector<Triangles>& meshes, std::size_t 
         const double scale = unit * random.uniform(0.6, 1.4), angle = random.uniform(0, 6.283185307179586);
         const double c = std::cos(angle), s = std::sin(angle);
         const double m[3][3] = {{c * scale, -s * scale, 0}, {s * scale, c * scale, 0}, {0, 0, scale}};
-        const double offset[3] = {0.8 * double(i % side), 0.8 * double(i / side), random.uniform(0, 0.3)};
-        glm::mat4 t(1.0f);
-        for (int r = 0; r < 3; ++r) {
-            double translation = offset[r];
-            for (int col = 0; col < 3; ++col) {
-                t[col][r] = float(m[r][col]);
-                translation -= m[r][col] * center[col];
-            }
-            t[3][r] = float(translation);
-        }
-        result.push_back({mesh, t});
+        const bvh::Vec3<double> offset(0.8 * double(i % side), 0.8 * double(i / side), random.uniform(0, 0.3));
+        result.push_back({mesh, placement_matrix(m, center, offset)});
     }
     return result;
 }
@@ -148,25 +135,11 @@ public:
     void commit() { rtcCommitScene(scene_); }
 
     std::optional<bvh::InstanceHit<float>> closest_hit(const bvh::Ray<float>& r) const {
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        RTCRayHit ray_hit;
-        set_ray(ray_hit.ray, r);
-        ray_hit.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        ray_hit.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(scene_, &context, &ray_hit);
-        if (ray_hit.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
-        return bvh::InstanceHit<float>{ray_hit.hit.instID[0], ray_hit.hit.primID, ray_hit.ray.tfar, ray_hit.hit.u,
-                                       ray_hit.hit.v};
+        const auto h = bench::embree_intersect(scene_, r);
+        if (!h) return std::nullopt;
+        return bvh::InstanceHit<float>{h->hit.instID[0], h->hit.primID, h->ray.tfar, h->hit.u, h->hit.v};
     }
-    bool any_hit(const bvh::Ray<float>& r) const {
-        RTCIntersectContext context;
-        rtcInitIntersectContext(&context);
-        RTCRay ray;
-        set_ray(ray, r);
-        rtcOccluded1(scene_, &context, &ray);
-        return ray.tfar < 0;
-    }
+    bool any_hit(const bvh::Ray<float>& r) const { return bench::embree_occluded(scene_, r); }
     bvh::Aabb<float> bounds() const {
         RTCBounds b;
         rtcGetSceneBounds(scene_, &b);
@@ -174,11 +147,6 @@ public:
     }
 
 private:
-    static void set_ray(RTCRay& ray, const bvh::Ray<float>& r) {
-        ray.org_x = r.origin.x, ray.org_y = r.origin.y, ray.org_z = r.origin.z;
-        ray.dir_x = r.direction.x, ray.dir_y = r.direction.y, ray.dir_z = r.direction.z;
-        ray.tnear = r.tmin, ray.tfar = r.tmax, ray.time = 0, ray.mask = ~0u, ray.id = 0, ray.flags = 0;
-    }
     RTCScene scene_;
 };
 #endif

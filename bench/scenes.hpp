@@ -19,32 +19,36 @@ namespace bench {
 
 using Triangles = std::vector<bvh::Triangle<float>>;
 
-/// 16 copies of `mesh` on a 4 x 4 grid in the xz plane, spaced at 70 % of the mesh's width
-/// so that neighbours overlap, each turned about y by its own rotation and scaled by
-/// 1 + k/32. The rotations use Pythagorean cosines/sines (exact rationals, no trigonometry)
-/// so that the scene is the same on every platform.
+/// Copy k (0..15) of bench::instanced16: a linear map about the mesh's box centre, then an
+/// offset. 16 copies on a 4 x 4 grid in the xz plane, spaced at 70 % of the mesh's width so
+/// that neighbours overlap, each turned about y by its own rotation and scaled by 1 + k/32.
+/// The rotations use Pythagorean cosines/sines (exact rationals, no trigonometry) so that the
+/// scene is the same on every platform.
+struct Instanced16Placement {
+    double cos, sin, scale;  ///< the turn about y and the scale
+    bvh::Vec3<double> offset;
+};
+inline Instanced16Placement instanced16_placement(int k, const bvh::Aabb<float>& box) {
+    const bvh::Vec3<double> extent(box.extent());
+    const double spacing = 0.7 * std::max(extent.x, extent.z);
+    constexpr double turns[8][2] = {{1, 0},      {0.6, 0.8},   {0.8, -0.6},           {5.0 / 13, 12.0 / 13},
+                                    {-12.0 / 13, 5.0 / 13}, {-0.6, -0.8}, {8.0 / 17, -15.0 / 17}, {-1, 0}};
+    return {turns[k % 8][0], (k < 8 ? 1 : -1) * turns[k % 8][1], 1 + k / 32.0,
+            {spacing * (k % 4), 0, spacing * (k / 4)}};
+}
+
+/// The 16 copies of `mesh` of instanced16_placement, as one triangle soup.
 inline Triangles instanced16(const Triangles& mesh) {
     const bvh::Aabb<float> box = bvh_support::bounds_of(mesh);
     const bvh::Vec3<double> center(box.center());
-    const bvh::Vec3<double> extent(box.extent());
-    const double spacing = 0.7 * std::max(extent.x, extent.z);
-    const std::array<std::array<double, 2>, 8> turns = {{{1, 0},
-                                                         {0.6, 0.8},
-                                                         {0.8, -0.6},
-                                                         {5.0 / 13, 12.0 / 13},
-                                                         {-12.0 / 13, 5.0 / 13},
-                                                         {-0.6, -0.8},
-                                                         {8.0 / 17, -15.0 / 17},
-                                                         {-1, 0}}};
     Triangles result;
     result.reserve(mesh.size() * 16);
     for (int k = 0; k < 16; ++k) {
-        const double c = turns[k % 8][0], s = (k < 8 ? 1 : -1) * turns[k % 8][1];
-        const double scale = 1 + k / 32.0;
-        const bvh::Vec3<double> offset(spacing * (k % 4), 0, spacing * (k / 4));
+        const Instanced16Placement at = instanced16_placement(k, box);
+        const double c = at.cos, s = at.sin;
         const auto place = [&](const bvh::Vec3<float>& p) {
-            const bvh::Vec3<double> q = (bvh::Vec3<double>(p) - center) * scale;
-            return bvh::Vec3<float>(bvh::Vec3<double>(c * q.x + s * q.z, q.y, -s * q.x + c * q.z) + offset);
+            const bvh::Vec3<double> q = (bvh::Vec3<double>(p) - center) * at.scale;
+            return bvh::Vec3<float>(bvh::Vec3<double>(c * q.x + s * q.z, q.y, -s * q.x + c * q.z) + at.offset);
         };
         for (const auto& t : mesh) result.push_back({place(t.p0), place(t.p1), place(t.p2)});
     }
