@@ -329,11 +329,18 @@ private:
     std::optional<HitType> closest_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
-            const auto framed = in_frame(ray);
+            const auto trace = [&](const Ray<Scalar>& r) {
+                return detail::with_kernels(isa_, [&](auto kernels) {
+                    return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), r, counters);
+                });
+            };
+            // Scenes of ordinary size (nearly all) trace the caller's ray as it is: no copy into
+            // a framed ray, no second validity check (both cost a root-missing ray 10 % of its
+            // instructions).
+            if (BVH_LIKELY(frame_.identity())) return trace(ray);
+            const auto framed = frame_.to(ray, bounds_);
             if (!is_valid(framed.ray)) return std::nullopt;
-            auto hit = detail::with_kernels(isa_, [&](auto kernels) {
-                return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), framed.ray, counters);
-            });
+            auto hit = trace(framed.ray);
             if (hit) hit->t = framed.to_caller(hit->t);
             return hit;
         } else {
@@ -345,11 +352,14 @@ private:
     bool any_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
         if (!is_valid(ray) || wide_.nodes.empty()) return false;
         if constexpr (packed) {
-            const auto framed = in_frame(ray);
-            if (!is_valid(framed.ray)) return false;
-            return detail::with_kernels(isa_, [&](auto kernels) {
-                return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), framed.ray, counters);
-            });
+            const auto trace = [&](const Ray<Scalar>& r) {
+                return detail::with_kernels(isa_, [&](auto kernels) {
+                    return decltype(kernels)::any_hit(wide_.nodes.data(), storage_.packs(), r, counters);
+                });
+            };
+            if (BVH_LIKELY(frame_.identity())) return trace(ray);  // as closest_hit_checked
+            const auto framed = frame_.to(ray, bounds_);
+            return is_valid(framed.ray) && trace(framed.ray);
         } else {
             return intersect_primitives<true>(ray, counters).has_value();
         }
