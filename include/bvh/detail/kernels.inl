@@ -145,10 +145,12 @@ struct PackRay {
                 Cx = to_double(cx), Cy = to_double(cy);
         const D u = Cx * By - Cy * Bx, v = Ax * Cy - Ay * Cx, w = Bx * Ay - By * Ax;
         const D zero = splat_as<double, 4>(0.0);
-        const auto negative = cmp_lt(u, zero) | cmp_lt(v, zero) | cmp_lt(w, zero);
-        const auto positive = cmp_gt(u, zero) | cmp_gt(v, zero) | cmp_gt(w, zero);
+        // Signs differ when the least edge function is below zero and the greatest above. A NaN
+        // one (from an overflowed shear) makes det NaN, which cmp_nonzero rejects, so it does not
+        // matter what min and max make of it: the lanes are those of WatertightRay::intersect.
+        const auto signs_differ = cmp_lt(vmin(u, vmin(v, w)), zero) & cmp_gt(vmax(u, vmax(v, w)), zero);
         const D det = (u + v) + w;
-        const unsigned candidates = bits(and_not(cmp_nonzero(det), negative & positive));
+        const unsigned candidates = bits(and_not(cmp_nonzero(det), signs_differ));
         if (BVH_LIKELY(candidates == 0)) return 0;
         const D az = shear_z * to_double(akz), bz = shear_z * to_double(bkz), cz = shear_z * to_double(ckz);
         store(out.t, ((u * az + v * bz) + w * cz) / det);
@@ -206,6 +208,7 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
         const __m256i shifts = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
         const __m256i seven = _mm256_set1_epi32(7);
         __m256i order;
+        int first_lane;  // the child popped first, taken from the node rather than reloaded from the stack
         if constexpr (order_by == Order::octant) {
             const __m256i by_octant = _mm256_and_si256(_mm256_srl_epi32(meta_lanes, _mm_cvtsi32_si128(octant_shift)), seven);
             const __m256i lane_bits = _mm256_setr_epi32(1, 2, 4, 8, 16, 32, 64, 128);
@@ -215,8 +218,10 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
             const __m256i positions = _mm256_and_si256(
                 _mm256_srlv_epi32(_mm256_set1_epi32(int(descending_lanes.packed[hits_in_order])), shifts), seven);
             order = _mm256_permutevar8x32_epi32(by_octant, positions);
+            first_lane = int(node.meta[countr_zero(hits_in_order)] >> octant_shift) & 7;
         } else {
             order = _mm256_and_si256(_mm256_srlv_epi32(_mm256_set1_epi32(int(descending_lanes.packed[hits])), shifts), seven);
+            first_lane = countr_zero(hits);
         }
         const __m256i index_lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(node.index));
         const int top = size;
@@ -224,8 +229,8 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.meta + top), _mm256_permutevar8x32_epi32(meta_lanes, order));
         _mm256_storeu_ps(stack.key + top, _mm256_permutevar8x32_ps(keys.v, order));
         size = top + popcount(hits) - 1;
-        index = stack.index[size];
-        meta = stack.meta[size];
+        index = node.index[first_lane];
+        meta = node.meta[first_lane];
         return;
     }
 #endif
@@ -303,7 +308,8 @@ BVH_ALWAYS_INLINE auto walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, C
                 continue;
             }
             // Children fetched before they are needed: the walk of an incoherent ray is a chain
-            // of cache misses otherwise (bunny incoherent rays: 4 % less time).
+            // of cache misses otherwise (bunny incoherent rays: 4 % less time). The one visited
+            // next is fetched too: these requests leave before the push, its own load after.
             prefetch_children(nodes, node, hits, leaf);
             push_children<order_by>(node, hits, keys, octant_shift, stack, size, index, meta);
         }
@@ -316,10 +322,16 @@ BVH_ALWAYS_INLINE auto walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, C
             if (limit != before) test.set_limit(limit);
         }
     pop:
-        do {
+        if constexpr (Leaf::keeps_limit) {
+            // No leaf lowers the limit, so no key pushed under it can exceed the cut-off.
             if (size == 0) return leaf.result();
             --size;
-        } while (stack.key[size] > test.cutoff());
+        } else {
+            do {
+                if (size == 0) return leaf.result();
+                --size;
+            } while (stack.key[size] > test.cutoff());
+        }
         index = stack.index[size];
         meta = stack.meta[size];
     }
@@ -354,6 +366,8 @@ struct RayTest {
 template <class T, int W, bool Any>
 class PackLeaf {
 public:
+    /// Any hit stops at its first hit, so the limit (and the walk's cut-off) never moves.
+    static constexpr bool keeps_limit = Any;
     PackLeaf(const TrianglePack<T>* packs, const Ray<T>& ray) : packs_(packs), ray_(ray) {}
 
     BVH_ALWAYS_INLINE const void* address(std::uint32_t first) const { return packs_ + first; }
@@ -398,6 +412,7 @@ private:
 /// A leaf callback held by reference, for walks whose caller reads the leaf's state afterwards.
 template <class Leaf>
 struct LeafByReference {
+    static constexpr bool keeps_limit = false;
     Leaf& leaf;
     BVH_ALWAYS_INLINE const void* address(std::uint32_t first) const { return leaf.address(first); }
     template <class T>

@@ -259,6 +259,8 @@ BVH_ALWAYS_INLINE mask_d4 operator|(mask_d4 a, mask_d4 b) { return {_mm256_or_pd
 BVH_ALWAYS_INLINE mask_d4 operator&(mask_d4 a, mask_d4 b) { return {_mm256_and_pd(a.v, b.v)}; }
 BVH_ALWAYS_INLINE mask_d4 and_not(mask_d4 a, mask_d4 b) { return {_mm256_andnot_pd(b.v, a.v)}; }
 BVH_ALWAYS_INLINE unsigned bits(mask_d4 m) { return unsigned(_mm256_movemask_pd(m.v)); }
+/// Non-zero and not NaN in one compare ("ordered"; SSE2's cmpneq is unordered, true for NaN).
+BVH_ALWAYS_INLINE mask_d4 cmp_nonzero(vec<double, 4> a) { return {_mm256_cmp_pd(a.v, _mm256_setzero_pd(), _CMP_NEQ_OQ)}; }
 BVH_PAIR_VEC(double, 8, 4)
 BVH_ALWAYS_INLINE vec<double, 4> to_double(vec<float, 4> a) { return {_mm256_cvtps_pd(a.v)}; }
 #endif
