@@ -25,7 +25,7 @@ endforeach()
 
 set(BVH_DEFAULT_SCENE ${PROJECT_SOURCE_DIR}/scenes/stanford-bunny.off)
 
-add_executable(raycast raycast.cpp ${RAYCAST_INSTANCE_SOURCES})
+add_executable(raycast raycast.cpp raycast_scenes.cpp ${RAYCAST_INSTANCE_SOURCES})
 target_include_directories(raycast PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(raycast PRIVATE bvh::bvh)
 target_compile_definitions(raycast PRIVATE BVH_DEFAULT_SCENE="${BVH_DEFAULT_SCENE}")
@@ -69,6 +69,18 @@ if(BVH_WITH_TESTS)
     add_example_test(raycast_reports_malformed_file
         "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/malformed.off|--out|${out}/bad.pgm"
         -DEXPECT_EXIT=1 "-DEXPECT_OUTPUT=raycast: error: .*malformed\\.off:7")
+    add_example_test(raycast_renders_instances
+        "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/tetrahedra.off|--instances|5|--size|40x30|--out|${out}/i.pgm"
+        -DPGM=${out}/i.pgm -DPGM_SIZE=40x30
+        "-DEXPECT_OUTPUT=top +5 instances.*memory +bottom tree.*Mrays/s, hit fraction 0\\.[0-9]*[1-9]")
+    # Frames 0 and 2 written, frame 1 only refitted; then the last frame's rebuild.
+    add_example_test(raycast_renders_animation
+        "-DCOMMAND=$<TARGET_FILE:raycast>|${scenes}/tetrahedra.off|--animate|3|--every|2|--size|24x16|--out|${out}/a.pgm"
+        -DPGM=${out}/a-002.pgm -DPGM_SIZE=24x16
+        "-DEXPECT_OUTPUT=frame +1 refit [0-9.]+ ms, SAH [0-9.]+x frame 0's.*a-002\\.pgm.*rebuild +frame 2 in")
+    add_example_test(raycast_rejects_instances_of_other_trees
+        "-DCOMMAND=$<TARGET_FILE:raycast>|--instances|4|--leaf|8" -DEXPECT_EXIT=2
+        "-DEXPECT_OUTPUT=--instances runs the default tree only")
     add_example_test(bvh_view_writes_boxes_and_rays
         "-DCOMMAND=$<TARGET_FILE:bvh_view>|${scenes}/tetrahedra.off|--depth|0..2|--rays|3|--out|${out}/view"
         -DOFF=${out}/view-boxes.off "-DEXPECT_OUTPUT=[1-9][0-9]* boxes of depth 0\\.\\.2.*9 rays")

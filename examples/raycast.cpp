@@ -1,5 +1,6 @@
 // raycast: renders an OFF scene through the BVH into a shaded PGM and a heatmap of the
-// nodes visited per pixel, and prints the tree's Stats with build and render times.
+// nodes visited per pixel, and prints the tree's Stats with build and render times; or many
+// instances of the scene (--instances), or the scene animated with a refit per frame (--animate).
 
 #include <exception>
 #include <iostream>
@@ -22,6 +23,14 @@ int main(int argc, char** argv) {
         return 0;
     }
     try {
+        if (options.instances != 0) {
+            raycast::run_instances(options);
+            return 0;
+        }
+        if (options.frames != 0) {
+            raycast::run_animation(options);
+            return 0;
+        }
         examples::with_tree_type<bvh::Triangle>(options.scalar, options.split, options.leaf, [&](auto tree_tag) {
             raycast::run<typename decltype(tree_tag)::type>(options);
         });

@@ -30,7 +30,13 @@ Renders scene.off (default: the bundled Stanford bunny) through the BVH.
   --out image.pgm                    shaded image, grey ~ |N.V|^2 (default raycast.pgm)
   --heatmap cost.pgm                 nodes visited per pixel, scaled to the 99th percentile
                                      (default: not written)
+  --instances N                      N copies of the scene on a ground plane, as instances of
+                                     one tree under a top-level tree
+  --animate F                        F frames of the scene swaying in a wave, the tree refitted
+                                     each frame; frame k goes to --out with -kkk before .pgm
+  --every K                          with --animate: write every K-th frame (default 1)
   --help                             this text
+--instances and --animate run the default tree (float, sah, leaf 4), without --heatmap.
 )";
 
 struct Options {
@@ -43,14 +49,18 @@ struct Options {
     std::string camera;  // empty: frame the bounds
     std::string out = "raycast.pgm";
     std::string heatmap;
+    std::size_t instances = 0;  // 0: the plain scene
+    std::size_t frames = 0;     // 0: no animation
+    std::size_t every = 1;
     bool help = false;
 };
 
 inline Options parse_options(int argc, const char* const* argv) {
     using examples::UsageError;
-    const auto args = examples::split_arguments(
-        argc, argv, {"--split", "--leaf", "--scalar", "--size", "--threads", "--camera", "--out", "--heatmap"},
-        {"--help"});
+    const auto args = examples::split_arguments(argc, argv,
+                                                {"--split", "--leaf", "--scalar", "--size", "--threads", "--camera",
+                                                 "--out", "--heatmap", "--instances", "--animate", "--every"},
+                                                {"--help"});
     Options options;
     options.help = args.has("--help");
     if (args.positional.size() > 1) throw UsageError("more than one scene given ('" + args.positional[1] + "')");
@@ -64,6 +74,23 @@ inline Options parse_options(int argc, const char* const* argv) {
     options.out = args.get("--out", options.out);
     options.heatmap = args.get("--heatmap", "");
     if (options.out.empty()) throw UsageError("--out needs a file name");
+    if (args.has("--instances"))
+        options.instances = examples::parse_count(args.get("--instances", ""), "--instances", 1, 1000000);
+    if (args.has("--animate"))
+        options.frames = examples::parse_count(args.get("--animate", ""), "--animate", 1, 100000);
+    if (args.has("--every")) {
+        if (options.frames == 0) throw UsageError("--every needs --animate");
+        options.every = examples::parse_count(args.get("--every", ""), "--every", 1, 100000);
+    }
+    if (options.instances != 0 || options.frames != 0) {
+        const char* which = options.instances != 0 ? "--instances" : "--animate";
+        if (options.instances != 0 && options.frames != 0)
+            throw UsageError("--instances and --animate are separate scenes: give one");
+        if (!options.heatmap.empty()) throw UsageError(std::string(which) + " writes no heatmap: drop --heatmap");
+        if (options.split != examples::SplitChoice::sah || options.leaf != 4 ||
+            options.scalar != examples::ScalarChoice::single)
+            throw UsageError(std::string(which) + " runs the default tree only (--scalar float --split sah --leaf 4)");
+    }
     try {
         if (!options.camera.empty()) examples::Camera::parse(options.camera);
     } catch (const std::invalid_argument& e) {
@@ -75,5 +102,9 @@ inline Options parse_options(int argc, const char* const* argv) {
 /// Loads the scene, builds a `Tree`, renders and prints; defined in raycast_run.hpp.
 template <class Tree>
 void run(const Options& options);
+
+/// --instances and --animate, for the default tree; defined in raycast_scenes.cpp.
+void run_instances(const Options& options);
+void run_animation(const Options& options);
 
 }  // namespace raycast

@@ -1,7 +1,8 @@
 #pragma once
 /// \file render.hpp
-/// The raycaster's two passes over all cores: a shaded image from Bvh::closest_hit, and the
-/// traversal cost (box tests) per pixel with the same rays.
+/// The raycaster's two passes over all cores: a shaded image from Bvh::closest_hit (of a tree
+/// of triangles or of their instances), and the traversal cost (box tests) per pixel with the
+/// same rays.
 
 #include <algorithm>
 #include <atomic>
@@ -15,6 +16,8 @@
 #include <glm/geometric.hpp>
 
 #include <bvh/debug/traversal_cost.hpp>
+#include <bvh/hit.hpp>
+#include <bvh/instance.hpp>
 #include <bvh/triangle.hpp>
 
 #include "camera.hpp"
@@ -54,6 +57,34 @@ inline std::uint8_t shade(double facing) {
 }
 inline constexpr std::uint8_t background_grey = 20;
 
+/// |cos| of the angle between a surface normal and a ray direction (neither need be unit
+/// length), in double: the same number for the same vectors through a plain tree or an instance.
+inline double facing(const bvh::Vec3<double>& normal, const bvh::Vec3<double>& direction) {
+    const double lengths = glm::dot(normal, normal) * glm::dot(direction, direction);
+    return lengths > 0 ? std::abs(glm::dot(normal, direction)) / std::sqrt(lengths) : 0;
+}
+
+/// The hit triangle's geometric normal (tree.primitive(id): Hit::primitive is an input index,
+/// not a position in the leaf-order primitives()).
+template <class Tree, class T>
+bvh::Vec3<double> hit_normal(const Tree& tree, const bvh::Hit<T>& hit) {
+    return bvh::Vec3<double>(tree.primitive(hit.primitive).normal());
+}
+
+/// Through an instance: the bottom triangle's normal taken to world space by the inverse
+/// transpose of the instance's linear part (normals stay perpendicular to the surface under
+/// any affine map); the top tree's copy of the instance holds that inverse.
+template <class Top, class T>
+bvh::Vec3<double> hit_normal(const Top& top, const bvh::InstanceHit<T>& hit) {
+    const auto& instance = top.primitive(hit.instance);
+    const bvh::Vec3<double> n(instance.tree->primitive(hit.primitive).normal());
+    bvh::Vec3<double> world;
+    for (int r = 0; r < 3; ++r)  // (A^-T n)_r = sum over c of (A^-1)_cr n_c; glm indexes [column][row]
+        world[r] = double(instance.inverse[r][0]) * n.x + double(instance.inverse[r][1]) * n.y +
+                   double(instance.inverse[r][2]) * n.z;
+    return world;
+}
+
 /// Result of the shaded pass.
 struct ShadedRender {
     GrayImage image;
@@ -61,8 +92,8 @@ struct ShadedRender {
     double seconds = 0;     ///< wall time of the pass
 };
 
-/// Shades |N.V| with the hit triangle's geometric normal (tree.primitive(id): Hit::primitive
-/// is an input index, not a position in the leaf-order primitives()).
+/// Shades |N.V| with the hit triangle's geometric normal (hit_normal): any tree of triangles,
+/// or a top-level tree of their instances.
 template <class Tree>
 ShadedRender render_shaded(const Tree& tree, const Camera& camera, std::size_t width, std::size_t height,
                            std::size_t threads) {
@@ -78,8 +109,7 @@ ShadedRender render_shaded(const Tree& tree, const Camera& camera, std::size_t w
                 const bvh::Ray<T> ray = camera.ray<T>(x, y, width, height);
                 if (const auto hit = tree.closest_hit(ray)) {
                     ++tile_hits;
-                    const bvh::Vec3<T> normal = tree.primitive(hit->primitive).normal();
-                    result.image.at(x, y) = shade(std::abs(double(glm::dot(normal, ray.direction))));
+                    result.image.at(x, y) = shade(facing(hit_normal(tree, *hit), bvh::Vec3<double>(ray.direction)));
                 }
             }
         hits.fetch_add(tile_hits, std::memory_order_relaxed);

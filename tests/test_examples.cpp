@@ -1,11 +1,15 @@
 // Unit tests of the example programs' building blocks (camera, PGM, command line, dispatch,
-// heatmap scaling) and of the debug headers they use (traversal counting, OFF sketches).
+// heatmap scaling, the instanced and animated scenes) and of the debug headers they use
+// (traversal counting, OFF sketches).
 // The programs themselves are run end to end by the ctest entries in examples/CMakeLists.txt.
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <limits>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <type_traits>
@@ -24,6 +28,7 @@
 #include "../examples/dispatch.hpp"
 #include "../examples/pgm.hpp"
 #include "../examples/render.hpp"
+#include "../examples/scenes.hpp"
 #include "catch.hpp"
 
 namespace {
@@ -341,4 +346,209 @@ TEST_CASE("tree levels: the chosen depths, each node once, as boxes in a Mesh", 
     std::size_t all = 0;
     bvh::debug::for_each_node_at_depths(tree, 0, 64, [&](const auto&, std::size_t) { ++all; });
     CHECK(all == tree.nodes().size());
+}
+
+namespace {
+
+/// A closed, lopsided blob (an icosphere stretched, sheared and lifted), so that turns and
+/// scales of its instances show in the image and a wrong transform cannot go unseen.
+bvh::Mesh<float> blob() {
+    const auto sphere = bvh_support::icosphere_mesh<float>(2);
+    bvh::Mesh<float> mesh;
+    for (const auto& v : sphere.vertices)
+        mesh.vertices.push_back({0.6f * v.x + 0.25f * v.y * v.y, 1.3f * v.y + 0.4f, 0.8f * v.z + 0.2f * v.x});
+    for (const auto& f : sphere.faces) mesh.faces.push_back({f[0], f[1], f[2]});
+    return mesh;
+}
+
+using SceneTree = bvh::Bvh<bvh::Triangle<float>>;
+using SceneTop = bvh::Bvh<bvh::Instance<SceneTree>>;
+using Wide = long double;
+using WideVec = glm::vec<3, Wide>;
+
+/// The brute force's answer for one ray: the nearest triangle whose barycentrics all clear
+/// `margin`, or nothing; `ambiguous` when a triangle within the margin of an edge, or a
+/// second triangle at nearly the same distance, could change the answer.
+struct BruteHit {
+    std::optional<std::size_t> triangle;
+    Wide t = std::numeric_limits<Wide>::infinity();
+    bool ambiguous = false;
+};
+
+BruteHit brute_closest(const std::vector<std::array<WideVec, 3>>& triangles, const WideVec& o, const WideVec& d) {
+    constexpr Wide margin = 1e-5L;
+    struct Candidate {
+        Wide t;
+        bool clear;
+    };
+    std::vector<std::pair<Candidate, std::size_t>> candidates;
+    for (std::size_t i = 0; i < triangles.size(); ++i) {
+        const auto& [a, b, c] = triangles[i];
+        // Moller-Trumbore: barycentrics (1 - u - v, u, v) and t, no early exit on the edge.
+        const WideVec e1 = b - a, e2 = c - a, p = glm::cross(d, e2);
+        const Wide det = glm::dot(e1, p);
+        if (det == 0) continue;
+        const WideVec s = o - a, q = glm::cross(s, e1);
+        const Wide u = glm::dot(s, p) / det, v = glm::dot(d, q) / det, t = glm::dot(e2, q) / det;
+        const Wide lowest = std::min({u, v, 1 - u - v});
+        if (t <= 0 || lowest < -margin) continue;
+        candidates.push_back({{t, lowest > margin}, i});
+    }
+    BruteHit result;
+    for (const auto& [candidate, i] : candidates)
+        if (candidate.clear && candidate.t < result.t) result.t = candidate.t, result.triangle = i;
+    for (const auto& [candidate, i] : candidates)
+        if (i != result.triangle && candidate.t < result.t * (1 + 1e-5L)) result.ambiguous = true;
+    return result;
+}
+
+}  // namespace
+
+TEST_CASE("scenes: one instance under the identity renders as its plain tree, bit for bit",
+          "[examples][raycast-scenes]") {
+    const SceneTree tree(blob());
+    const std::vector<bvh::Instance<SceneTree>> one = {{&tree, glm::mat4(1.0f), 0}};
+    const SceneTop top(one);
+    const auto box = tree.bounds();
+    const auto camera = examples::Camera::framing({Vec(box.min), Vec(box.max)}, 48.0 / 36);
+    const auto plain = examples::render_shaded(tree, camera, 48, 36, 2);
+    const auto instanced = examples::render_shaded(top, camera, 48, 36, 2);
+    CHECK(plain.hits > 48 * 36 / 8);  // the blob fills a good part of the frame, not all of it
+    CHECK(plain.hits < 48 * 36);
+    CHECK(instanced.hits == plain.hits);
+    CHECK(instanced.image.pixels == plain.image.pixels);
+}
+
+TEST_CASE("scenes: placed instances stand on the ground plane, turned about +y and scaled 0.75..1.25",
+          "[examples][raycast-scenes]") {
+    const SceneTree tree(blob());
+    const auto placements = examples::instance_placements(tree.bounds(), 10);
+    REQUIRE(placements.size() == 10);
+    CHECK(examples::instance_placements(tree.bounds(), 10) == placements);  // deterministic
+    const double size = double(glm::length(tree.bounds().extent()));
+    for (std::size_t i = 0; i < placements.size(); ++i) {
+        const glm::mat4& m = placements[i];
+        const double scale = double(m[1][1]);
+        CHECK(scale >= 0.75);
+        CHECK(scale <= 1.25);
+        // The y axis stays vertical with the instance's scale; x and z turn in the ground plane.
+        CHECK(m[0][1] == 0);
+        CHECK(m[2][1] == 0);
+        CHECK(m[1][0] == 0);
+        CHECK(m[1][2] == 0);
+        CHECK(std::hypot(double(m[0][0]), double(m[0][2])) == Approx(scale).epsilon(1e-6));
+        const bvh::Instance<SceneTree> instance{&tree, m, 0};
+        CHECK(std::abs(double(instance.bounds().min.y)) < 1e-5 * size);  // on y = 0
+        // Distinct cells: no two instances share a centre.
+        for (std::size_t j = 0; j < i; ++j)
+            CHECK(glm::length(glm::vec3(placements[j][3]) - glm::vec3(m[3])) > 0.5 * size);
+    }
+}
+
+TEST_CASE("scenes: the instanced render agrees with a brute force over the world-space triangles",
+          "[examples][raycast-scenes]") {
+    const bvh::Mesh<float> mesh = blob();
+    const SceneTree tree(mesh);
+    const auto placements = examples::instance_placements(tree.bounds(), 5);
+    std::vector<bvh::Instance<SceneTree>> instances;
+    for (std::size_t i = 0; i < placements.size(); ++i) instances.push_back({&tree, placements[i], std::uint32_t(i)});
+    const SceneTop top(instances);
+    // Every instance's triangles in world space, in long double: instance i, face f at i * faces + f.
+    std::vector<std::array<WideVec, 3>> world;
+    for (const auto& m : placements)
+        for (const auto& face : mesh.faces) {
+            std::array<WideVec, 3> triangle;
+            for (int k = 0; k < 3; ++k) {
+                const auto& v = mesh.vertices[face[std::size_t(k)]];
+                for (int r = 0; r < 3; ++r)
+                    triangle[std::size_t(k)][r] =
+                        Wide(m[0][r]) * v.x + Wide(m[1][r]) * v.y + Wide(m[2][r]) * v.z + Wide(m[3][r]);
+            }
+            world.push_back(triangle);
+        }
+    const std::size_t width = 40, height = 30;
+    const auto box = top.bounds();
+    const auto camera = examples::Camera::framing({Vec(box.min), Vec(box.max)}, double(width) / double(height));
+    const auto shaded = examples::render_shaded(top, camera, width, height, 2);
+    std::size_t checked_hits = 0, checked_misses = 0, skipped = 0;
+    std::vector<bool> seen(placements.size(), false);
+    for (std::size_t y = 0; y < height; ++y)
+        for (std::size_t x = 0; x < width; ++x) {
+            const bvh::Ray<float> ray = camera.ray<float>(x, y, width, height);
+            const WideVec o(ray.origin), d(ray.direction);
+            const BruteHit expected = brute_closest(world, o, d);
+            if (expected.ambiguous) {
+                ++skipped;
+                continue;
+            }
+            const auto hit = top.closest_hit(ray);
+            const int pixel = shaded.image.at(x, y);
+            if (!expected.triangle) {
+                ++checked_misses;
+                CHECK_FALSE(hit);
+                CHECK(pixel == examples::background_grey);
+                continue;
+            }
+            ++checked_hits;
+            const std::size_t instance = *expected.triangle / mesh.faces.size(),
+                              face = *expected.triangle % mesh.faces.size();
+            seen[instance] = true;
+            REQUIRE(hit);
+            CHECK(hit->instance == instance);
+            CHECK(hit->primitive == face);
+            CHECK(std::abs(Wide(hit->t) - expected.t) <= 1e-5L * expected.t);
+            // The grey of the world-space normal, from the world triangle's own edges.
+            const auto& [a, b, c] = world[*expected.triangle];
+            const WideVec n = glm::cross(b - a, c - a);
+            const int grey = examples::shade(examples::facing(Vec(n), Vec(ray.direction)));
+            CHECK(std::abs(pixel - grey) <= 1);
+        }
+    CHECK(skipped <= width * height / 20);
+    CHECK(checked_hits > width * height / 10);
+    CHECK(checked_misses > width * height / 10);
+    CHECK(std::count(seen.begin(), seen.end(), true) >= 4);  // the check sees most instances
+}
+
+TEST_CASE("scenes: animation frame 0 is the rest mesh, and a refitted frame renders as a tree built on it",
+          "[examples][raycast-scenes]") {
+    const bvh::Mesh<float> rest = blob();
+    const bvh::Aabb<float> rest_box = examples::mesh_bounds(rest);
+    CHECK(examples::Wave::at(rest, rest_box, 0).vertices == rest.vertices);
+    SceneTree tree(rest);
+    const std::size_t width = 40, height = 30;
+    const auto reach = examples::Wave::reach(rest_box);
+    const auto camera = examples::Camera::framing({Vec(reach.min), Vec(reach.max)}, double(width) / double(height));
+    const auto plain = examples::render_shaded(tree, camera, width, height, 2);
+    CHECK(plain.hits > width * height / 10);
+    for (const std::size_t frame : {0, 5, 16, 27}) {
+        const bvh::Mesh<float> moved = examples::Wave::at(rest, rest_box, frame);
+        tree.refit(moved);
+        const auto refitted = examples::render_shaded(tree, camera, width, height, 2);
+        const SceneTree fresh(moved);
+        CHECK(refitted.image.pixels == examples::render_shaded(fresh, camera, width, height, 1).image.pixels);
+        if (frame == 0) CHECK(refitted.image.pixels == plain.image.pixels);
+        // The wave moves vertices sideways only, within its amplitude and the camera's reach.
+        const double amplitude = examples::Wave::amplitude(rest_box, frame);
+        double farthest = 0;
+        for (std::size_t i = 0; i < rest.vertices.size(); ++i) {
+            const auto& from = rest.vertices[i];
+            const auto& to = moved.vertices[i];
+            CHECK(to.y == from.y);
+            farthest =
+                std::max(farthest, std::hypot(double(to.x) - double(from.x), 2 * (double(to.z) - double(from.z))));
+            CHECK(reach.contains(bvh::Aabb<float>::of_point(to)));
+        }
+        CHECK(farthest <= amplitude * (1 + 1e-6) + 1e-6);
+        if (frame >= 16) {
+            CHECK(farthest > 0.9 * amplitude);  // the top vertices sway by the full amplitude
+            CHECK(refitted.image.pixels != plain.image.pixels);
+        }
+    }
+}
+
+TEST_CASE("scenes: --animate's frame files", "[examples][raycast-scenes]") {
+    CHECK(examples::frame_path("out/wave.pgm", 7) == "out/wave-007.pgm");
+    CHECK(examples::frame_path("wave", 12) == "wave-012.pgm");
+    CHECK(examples::frame_path("w.pgm", 1234) == "w-1234.pgm");
+    CHECK(examples::frame_path(".pgm", 0) == "-000.pgm");
 }
