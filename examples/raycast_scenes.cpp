@@ -60,13 +60,13 @@ double render_to(const Scene& scene, const examples::Camera& camera, const Optio
     return shaded.seconds;
 }
 
-/// "1038 bytes", "42.5 KB", "3.74 MB".
+/// "1038 bytes", "42.5 KB", "3.7 MB".
 std::string memory_text(std::size_t bytes) {
     std::ostringstream out;
     out << std::fixed;
     if (bytes < 10000)
         out << bytes << " bytes";
-    else if (bytes < 10000000)
+    else if (bytes < (1u << 20))
         out << std::setprecision(1) << double(bytes) / 1024 << " KB";
     else
         out << std::setprecision(1) << double(bytes) / (1 << 20) << " MB";
