@@ -47,7 +47,8 @@ inline constexpr double two_pi = 6.283185307179586;
 /// Object-to-world transforms of `count` copies of a y-up mesh with bounds `box`: a jittered
 /// square grid on the ground plane y = 0 centred on the origin, each copy turned about +y at
 /// random, scaled by 0.75..1.25 and standing on the plane (its lowest point at y = 0).
-/// Neighbours may touch but the cells are wide enough for any turn of the largest copy.
+/// Cells are 1.1 footprint diagonals wide, so large neighbours may interpenetrate a little
+/// (and their boxes overlap in the top tree).
 inline std::vector<glm::mat4> instance_placements(const bvh::Aabb<float>& box, std::size_t count,
                                                   std::uint64_t seed = 17) {
     SplitMix random(seed);
