@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <limits>
 #include <sstream>
 #include <string>
@@ -23,6 +24,7 @@
 #include "bvh_support/robust_scenes.hpp"
 #include "bvh_support/scenes.hpp"
 #include "catch.hpp"
+#include "test_support.hpp"
 
 using bvh_support::effort;
 
@@ -321,6 +323,86 @@ TEMPLATE_TEST_CASE("kernel sets: whole trees give the same answers bit for bit i
             if (!bvh::isa_available(isa)) continue;
             INFO(bvh::to_string(isa));
             CHECK(run(isa) == reference);
+        }
+    }
+}
+
+namespace {
+
+/// Everything a build decides: the wide nodes and the binary view byte for byte, the leaf
+/// order, and the triangles as the packs hold them (bit patterns, as doubles hold them all).
+template <class Tree>
+std::vector<std::uint8_t> tree_bytes(const Tree& tree) {
+    std::vector<std::uint8_t> out;
+    const auto append = [&](const void* p, std::size_t size) {
+        const auto* bytes = static_cast<const std::uint8_t*>(p);
+        out.insert(out.end(), bytes, bytes + size);
+    };
+    for (const auto& node : tree.traversal_nodes()) append(&node, sizeof(node));
+    for (const auto& node : tree.nodes()) append(&node, sizeof(node));
+    for (std::size_t i = 0; i < tree.size(); ++i) {
+        const std::uint32_t id = tree.original_index(i);
+        append(&id, sizeof(id));
+    }
+    for (const auto& t : tree.primitives()) append(&t, sizeof(t));
+    return out;
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("kernel sets: every set builds the same tree, bit for bit", "[wide][isa][build]", float, double) {
+    using T = TestType;
+    struct Scene {
+        std::string name;
+        std::vector<bvh::Triangle<T>> triangles;
+    };
+    std::vector<Scene> scenes;
+    // Large enough for nodes of every binning path: 32 bins above 128 primitives, 16 bins,
+    // and the small nodes' sorts and sweeps (<= 16 and <= 32).
+    scenes.push_back({"soup", bvh_support::random_soup<T>(20000, 11, 1.0, 0.02)});
+    // Long thin triangles in a flat slab: many centroids on one bin boundary, one flat axis.
+    scenes.push_back({"slab", bvh_support::random_soup<T>(6000, 12, 1.0, 0.3)});
+    for (auto& t : scenes.back().triangles) t.p0[2] = t.p1[2] = t.p2[2] = T(0.25);
+    // Tiny coordinates: built in a scaled frame (frame.hpp).
+    scenes.push_back({"tiny soup", bvh_support::random_soup<T>(4000, 13, 1.0, 0.05)});
+    for (auto& t : scenes.back().triangles) {
+        const T tiny = std::ldexp(T(1), -60);
+        t.p0 *= tiny, t.p1 *= tiny, t.p2 *= tiny;
+    }
+    const auto bunny = test::scenes_dir() / "stanford-bunny.off";
+    if (std::filesystem::exists(bunny)) {
+        scenes.push_back({"bunny", bvh::triangles(bvh::io::load_off<T>(bunny.string()))});
+    } else {
+        WARN("skipped the bunny: " << bunny.string() << " not found (set BVH_SCENES_DIR)");
+    }
+    const auto build = [](const auto& policy, const std::vector<bvh::Triangle<T>>& triangles, bvh::Isa isa,
+                          std::size_t threads) {
+        bvh::BuildOptions options;
+        options.isa = isa;
+        options.threads = threads;
+        options.parallel_threshold = 512;  // with 2 threads: the parallel build's top nodes too
+        const bvh::Bvh<bvh::Triangle<T>, std::decay_t<decltype(policy)>, 4, 8> tree(triangles, options);
+        CHECK(tree.isa() == isa);
+        return tree_bytes(tree);
+    };
+    for (const Scene& scene : scenes) {
+        for (const std::size_t threads : {std::size_t(1), std::size_t(2)}) {
+            INFO(scene.name << ", " << threads << " thread(s)");
+            // The binned SAH (the default) and the full sweep (its large nodes' radix path).
+            // The binned SAH (the default) and the full sweep (its large nodes' radix path; not
+            // on the bunny, where it is slow in the sanitizer builds).
+            const bool sweep_too = scene.triangles.size() <= 20000;
+            const auto binned = build(bvh::BinnedSahSplit<>{}, scene.triangles, bvh::Isa::scalar, threads);
+            const auto sweep = sweep_too ? build(bvh::SweepSahSplit{}, scene.triangles, bvh::Isa::scalar, threads)
+                                         : std::vector<std::uint8_t>{};
+            CHECK(binned.size() > 100 * sizeof(typename bvh::Bvh<bvh::Triangle<T>>::TraversalNode));
+            if (sweep_too) CHECK(binned != sweep);  // the comparison tells trees apart
+            for (const bvh::Isa isa : {bvh::Isa::sse2, bvh::Isa::avx2}) {
+                if (!bvh::isa_available(isa)) continue;
+                INFO(bvh::to_string(isa));
+                CHECK(build(bvh::BinnedSahSplit<>{}, scene.triangles, isa, threads) == binned);
+                if (sweep_too) CHECK(build(bvh::SweepSahSplit{}, scene.triangles, isa, threads) == sweep);
+            }
         }
     }
 }

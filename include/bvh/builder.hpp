@@ -24,6 +24,7 @@
 #include "bvh/node.hpp"
 #include "bvh/parallel.hpp"
 #include "bvh/split/block_partition.hpp"
+#include "bvh/split/build_kernels.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/split.hpp"
 
@@ -69,6 +70,8 @@ private:
 
     Builder(HugePageVector<Ref>& refs, const BuildOptions& options, const Policy& policy, std::size_t leaf_block)
         : refs_(refs), options_(options), policy_(policy), leaf_block_(leaf_block) {
+        // The policies (SplitTask::options) and bounds_of run the kernel set this names.
+        options_.isa = resolve_isa(options.isa);
         // The invariant depth + levels_to_leaves(count) <= max_depth holds at the root and is
         // kept by every split, so no leaf is deeper than max_depth (<= 64, the traversal stack).
         max_depth_ = std::clamp<std::size_t>(options.max_depth, levels_to_leaves(refs.size(), MaxLeafSize), 64);
@@ -89,12 +92,9 @@ private:
 
     /// Box and centroid box of refs_[begin, end).
     ChildBounds<T> bounds_of(std::size_t begin, std::size_t end) const {
-        LaneBox<T> lane_bounds, lane_centroids;
-        for (std::size_t i = begin; i < end; ++i) {
-            lane_bounds.extend(LaneBox<T>(refs_[i].bounds));
-            lane_centroids.extend(LaneBox<T>(refs_[i].centroid));
-        }
-        return {lane_bounds.aabb(), lane_centroids.aabb()};
+        return with_build_kernels(options_.isa, [&](auto set) {
+            return decltype(set)::bounds(refs_.data() + begin, refs_.data() + end);
+        });
     }
 
     /// How a node is split: the left child's size (0 = make it a leaf) and both children's boxes.
@@ -383,7 +383,7 @@ private:
     }
 
     HugePageVector<Ref>& refs_;
-    const BuildOptions& options_;
+    BuildOptions options_;  ///< with isa resolved
     const Policy& policy_;
     std::size_t leaf_block_ = 1;
     std::size_t max_depth_ = 64;

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "bvh/platform.hpp"
 #include "bvh/split/lane_box.hpp"
 #include "bvh/split/split.hpp"
 
@@ -44,8 +45,9 @@ struct SideBounds {
 /// block of 64 in branch-free loops (the predicate is a coin toss on many scenes, and its
 /// mispredictions were a quarter of the build time), then swapped pairwise. `boxes`
 /// (SideBoxes or SideBounds) is told of every primitive and its side.
+/// Always inlined: the build kernels (build_kernels.hpp) compile it under their own target.
 template <class T, class Boxes, class GoesLeft>
-PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Boxes& boxes, GoesLeft goes_left) {
+BVH_ALWAYS_INLINE PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Boxes& boxes, GoesLeft goes_left) {
     constexpr std::ptrdiff_t block = 64;
     std::uint8_t left_offsets[block], right_offsets[block];  // from first, and back from last - 1
     std::ptrdiff_t left_count = 0, right_count = 0, left_start = 0, right_start = 0;

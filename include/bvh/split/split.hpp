@@ -52,7 +52,8 @@ struct PrimitiveRef {
 /// One node to split: its primitives [begin, end), their boxes' union and their centroids'
 /// box, the node's depth (root = 0), the leaf cap, the build options (SAH costs) and how
 /// many primitives a leaf tests at once (4 for triangles, which are tested four at a time in
-/// SIMD lanes; 1 otherwise): the SAH counts a leaf's cost in such blocks.
+/// SIMD lanes; 1 otherwise): the SAH counts a leaf's cost in such blocks. The builder hands
+/// over options.isa resolved: the kernel set of the tree, which the library's policies build with.
 template <class T>
 struct SplitTask {
     PrimitiveRef<T>* begin;
