@@ -52,6 +52,9 @@ endif()
 # for baseline x86-64 gets through the run-time ISA dispatch. run.sh runs both.
 add_executable(bvh_trace_probe_baseline trace_probe.cpp)
 target_link_libraries(bvh_trace_probe_baseline PRIVATE bvh_support)
+# Likewise for the build: the builder's kernels are dispatched too (docs/performance.md).
+add_executable(bvh_cold_build_baseline cold_build.cpp)
+target_link_libraries(bvh_cold_build_baseline PRIVATE bvh_support)
 
 if(embree_FOUND)
     message(STATUS "bvh_bench: Embree ${embree_VERSION} found, measuring it beside our trees")

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include <bvh/bvh.hpp>
+#include <bvh/io/off.hpp>
 #include <bvh/kernels.hpp>
 
 #include "bvh_support/robust_scenes.hpp"
@@ -348,6 +349,14 @@ std::vector<std::uint8_t> tree_bytes(const Tree& tree) {
     return out;
 }
 
+/// Offset of the first byte where `a` and `b` differ (the shorter size if one is a prefix of
+/// the other); -1 when they are equal. Reported instead of the bytes themselves.
+long first_difference(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+    const auto [at_a, at_b] = std::mismatch(a.begin(), a.end(), b.begin(), b.end());
+    if (at_a == a.end() && at_b == b.end()) return -1;
+    return long(at_a - a.begin());
+}
+
 }  // namespace
 
 TEMPLATE_TEST_CASE("kernel sets: every set builds the same tree, bit for bit", "[wide][isa][build]", float, double) {
@@ -396,12 +405,13 @@ TEMPLATE_TEST_CASE("kernel sets: every set builds the same tree, bit for bit", "
             const auto sweep = sweep_too ? build(bvh::SweepSahSplit{}, scene.triangles, bvh::Isa::scalar, threads)
                                          : std::vector<std::uint8_t>{};
             CHECK(binned.size() > 100 * sizeof(typename bvh::Bvh<bvh::Triangle<T>>::TraversalNode));
-            if (sweep_too) CHECK(binned != sweep);  // the comparison tells trees apart
+            if (sweep_too) CHECK(first_difference(binned, sweep) >= 0);  // the comparison tells trees apart
             for (const bvh::Isa isa : {bvh::Isa::sse2, bvh::Isa::avx2}) {
                 if (!bvh::isa_available(isa)) continue;
                 INFO(bvh::to_string(isa));
-                CHECK(build(bvh::BinnedSahSplit<>{}, scene.triangles, isa, threads) == binned);
-                if (sweep_too) CHECK(build(bvh::SweepSahSplit{}, scene.triangles, isa, threads) == sweep);
+                CHECK(first_difference(build(bvh::BinnedSahSplit<>{}, scene.triangles, isa, threads), binned) == -1);
+                if (sweep_too)
+                    CHECK(first_difference(build(bvh::SweepSahSplit{}, scene.triangles, isa, threads), sweep) == -1);
             }
         }
     }

@@ -83,23 +83,11 @@ struct BuildSet {
         return block_partition(first, last, boxes, goes_left);
     }
 
-    /// Every cut between neighbours of the n primitives of one axis in sorted order
-    /// (`bounds_at(i)`: the box of the i-th), kept in `best` when strictly lower (the first
-    /// cut wins ties, across axes too). `right_weighted` has room for n values.
-    template <class T, class BoundsAt>
-    static void sweep_axis(const SahNode<T>& sah, std::size_t n, int axis, const BoundsAt& bounds_at,
-                           double* right_weighted, SweepBest& best) {
-        LaneBox<T> right;
-        for (std::size_t i = n - 1; i > 0; --i) {
-            right.extend(LaneBox<T>(bounds_at(i)));
-            right_weighted[i] = sah.half_area(right) * sah.blocks(n - i);
-        }
-        LaneBox<T> left;
-        for (std::size_t i = 1; i < n; ++i) {
-            left.extend(LaneBox<T>(bounds_at(i - 1)));
-            const double weighted = sah.half_area(left) * sah.blocks(i) + right_weighted[i];
-            if (weighted < best.weighted) best = {weighted, axis, i};
-        }
+    /// sweep_axis for the large nodes' path, whose order is a sorted vector of keys.
+    template <class T>
+    static void sweep_keyed(const SahNode<T>& sah, std::size_t n, int axis, const KeyedBounds<T>& bounds_at,
+                            double* right_weighted, SweepBest& best) {
+        sweep_axis(sah, n, axis, bounds_at, right_weighted, best);
     }
 
     /// The sweep of a node of n <= Capacity primitives on each axis of positive centroid
@@ -153,6 +141,26 @@ struct BuildSet {
     }
 
 private:
+    /// Every cut between neighbours of the n primitives of one axis in sorted order
+    /// (`bounds_at(i)`: the box of the i-th), kept in `best` when strictly lower (the first
+    /// cut wins ties, across axes too). `right_weighted` has room for n values. Inlined: the
+    /// small sweep calls it on each axis of nodes of a few primitives.
+    template <class T, class BoundsAt>
+    static BVH_ALWAYS_INLINE void sweep_axis(const SahNode<T>& sah, std::size_t n, int axis, const BoundsAt& bounds_at,
+                                             double* right_weighted, SweepBest& best) {
+        LaneBox<T> right;
+        for (std::size_t i = n - 1; i > 0; --i) {
+            right.extend(LaneBox<T>(bounds_at(i)));
+            right_weighted[i] = sah.half_area(right) * sah.blocks(n - i);
+        }
+        LaneBox<T> left;
+        for (std::size_t i = 1; i < n; ++i) {
+            left.extend(LaneBox<T>(bounds_at(i - 1)));
+            const double weighted = sah.half_area(left) * sah.blocks(i) + right_weighted[i];
+            if (weighted < best.weighted) best = {weighted, axis, i};
+        }
+    }
+
     template <std::size_t B, class T>
     static BVH_ALWAYS_INLINE void add(BinSet<T, B>& set, const PrimitiveRef<T>& ref, const T (&origin)[4],
                                       const T (&scale)[4]) {

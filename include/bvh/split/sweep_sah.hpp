@@ -48,8 +48,8 @@ struct SweepSahSplit {
             // A child comes in its parent's order along the parent's axis: already sorted.
             if (!in_order) radix_sort(sorted, scratch);
             detail::with_build_kernels(task.options.isa, [&](auto set) {
-                decltype(set)::sweep_axis(sah, n, axis, detail::KeyedBounds<T>{refs, sorted.data()},
-                                          right_weighted.data(), best);
+                decltype(set)::sweep_keyed(sah, n, axis, detail::KeyedBounds<T>{refs, sorted.data()},
+                                           right_weighted.data(), best);
             });
         }
         if (best.axis < 0 || sah.prefers_leaf(task, sah.split_cost(best.weighted))) return std::nullopt;
