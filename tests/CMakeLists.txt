@@ -21,7 +21,38 @@ if(BVH_TEST_MATRIX STREQUAL "few")
 elseif(NOT BVH_TEST_MATRIX STREQUAL "full")
     message(FATAL_ERROR "BVH_TEST_MATRIX is '${BVH_TEST_MATRIX}': use full or few")
 endif()
+# The few matrix is the local loop (`make test`): in optimised builds its test programs are
+# compiled at -O1, half the compile time of -O3, which is nearly all a fresh `make test` costs.
+# The full matrix (.ci/run) keeps the build type's -O3, the code users and the bench run.
+set(BVH_TEST_OPTIMISATION "")
+if(BVH_TEST_MATRIX STREQUAL "few" AND CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+    set(BVH_TEST_OPTIMISATION -O1)
+endif()
+target_compile_options(bvh_tests PRIVATE ${BVH_TEST_OPTIMISATION})
 target_include_directories(bvh_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+# Unity groups: the files of a group compile as one translation unit, so the tree types they
+# share are instantiated and optimised once instead of once per file (the four files of
+# 'robust': 26 s of CPU at -O1 apart, 10 s together). Names at namespace scope must therefore
+# differ within a group; a file in no group (a new one, catch_main.cpp) compiles alone.
+# Groups need CMake 3.18 (older versions build file by file); BVH_TEST_UNITY=OFF does too.
+option(BVH_TEST_UNITY "Compile the test files in unity groups (faster; OFF: each file alone)" ON)
+if(BVH_TEST_UNITY AND NOT CMAKE_VERSION VERSION_LESS 3.18)
+    set_target_properties(bvh_tests PROPERTIES UNITY_BUILD ON UNITY_BUILD_MODE GROUP)
+    foreach(entry
+            "robust|robust_far robust_box robust_watertight robust_scale"
+            "edges|robust_degenerate robust_wide smoke split_policies reference_judge examples"
+            "configs|invariants queries refit small_inputs"
+            "primitives|genericity ids mesh off instances"
+            "policies|hostile_policies executor concurrency robust_bad_rays")
+        string(REPLACE "|" ";" parts "${entry}")
+        list(GET parts 0 group)
+        list(GET parts 1 names)
+        string(REPLACE " " ";" names "${names}")
+        foreach(name ${names})
+            set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/test_${name}.cpp PROPERTIES UNITY_GROUP ${group})
+        endforeach()
+    endforeach()
+endif()
 # Catch2 v2's main pulls in <regex>, where g++ 12 at -O1 warns maybe-uninitialized inside
 # libstdc++ (not our code); keep -Werror for everything else. (clang has no such warning.)
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
@@ -64,10 +95,14 @@ endforeach()
 
 # A user's program over every public header, with strict warnings and -Werror: our headers
 # must be clean, so here (unlike for outside users) their directory is not a system one.
-# Built again without exceptions, without SIMD and with GLM's aligned vec3 (in optimised
-# builds at -O1, to keep the suite quick); each variant runs its own brute-force checks.
+# Built again without exceptions, without SIMD and with GLM's aligned vec3, to keep the suite
+# quick in optimised builds at -O1 (-O0 in the few matrix: what they check, that the variant
+# compiles and answers right, does not need the optimiser; the optimiser's warnings are the
+# first build's); each variant runs its own brute-force checks.
 set(BVH_STRICT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Werror)
-if(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
+if(BVH_TEST_OPTIMISATION)
+    set(BVH_VARIANT_OPTIMISATION -O0)
+elseif(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
     set(BVH_VARIANT_OPTIMISATION -O1)
 else()
     set(BVH_VARIANT_OPTIMISATION "")
@@ -79,7 +114,7 @@ function(bvh_strict_consumer name)
     add_test(NAME ${name} COMMAND ${name})
     set_tests_properties(${name} PROPERTIES PASS_REGULAR_EXPRESSION " 0 failures")
 endfunction()
-bvh_strict_consumer(bvh_strict_consumer)
+bvh_strict_consumer(bvh_strict_consumer ${BVH_TEST_OPTIMISATION})
 bvh_strict_consumer(bvh_no_exceptions ${BVH_VARIANT_OPTIMISATION} -fno-exceptions)
 bvh_strict_consumer(bvh_no_simd ${BVH_VARIANT_OPTIMISATION} -DBVH_NO_SIMD)
 bvh_strict_consumer(bvh_glm_aligned ${BVH_VARIANT_OPTIMISATION} -DGLM_FORCE_DEFAULT_ALIGNED_GENTYPES -DGLM_FORCE_INTRINSICS)
