@@ -1,7 +1,7 @@
 # One-command entry points. Each target first installs the Debian packages it needs.
 #   make run    build and render the bundled default scene, print stats and timings
-#   make test   build and run the unit suite (Release; 4 tree configurations, no bench tools;
-#               MATRIX=full: all 40 and the bench tools, as CI runs it)
+#   make test   build and run the unit suite (Release, tests and examples at -O1, 4 tree
+#               configurations, no bench tools; MATRIX=full: -O3, all 40 and the bench tools, as CI)
 #   make bench  run the quick benchmark and write bench/results/ (BENCH=full: the whole matrix, ~1 h)
 #   make fuzz   fuzz the OFF reader and the queries on what it reads (clang, ASan+UBSan), FUZZ_SECONDS
 BUILD ?= build
@@ -25,11 +25,12 @@ bench-deps:
 	@PACKAGES="$(PACKAGES) $(BENCH_PACKAGES)" ./scripts/install-deps.sh
 
 configure:
-	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS)
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_EXAMPLES_OPTIMISATION= $(CMAKE_FLAGS)
 
 test: deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_BUILD_TESTS=ON -DBVH_TEST_MATRIX=$(MATRIX) \
-	    -DBVH_BUILD_BENCH=$(if $(filter full,$(MATRIX)),ON,OFF) $(CMAKE_FLAGS)
+	    -DBVH_BUILD_BENCH=$(if $(filter full,$(MATRIX)),ON,OFF) -DBVH_EXAMPLES_OPTIMISATION=$(if $(filter full,$(MATRIX)),,-O1) \
+	    $(CMAKE_FLAGS)
 	cmake --build $(BUILD) -j $(JOBS)
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 

@@ -25,16 +25,22 @@ endforeach()
 
 set(BVH_DEFAULT_SCENE ${PROJECT_SOURCE_DIR}/scenes/stanford-bunny.off)
 
+# `make test` (few matrix) compiles the examples at -O1 for its end-to-end checks, half the
+# compile time; `make run` sets it empty again, so that its timings are the build type's -O3.
+set(BVH_EXAMPLES_OPTIMISATION "" CACHE STRING "Optimisation flag added to the examples' build type's (make test: -O1)")
+
 add_executable(raycast raycast.cpp ${RAYCAST_INSTANCE_SOURCES})
 target_include_directories(raycast PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(raycast PRIVATE bvh::bvh)
 target_compile_definitions(raycast PRIVATE BVH_DEFAULT_SCENE="${BVH_DEFAULT_SCENE}")
+target_compile_options(raycast PRIVATE ${BVH_EXAMPLES_OPTIMISATION})
 
 add_executable(bvh_view bvh_view.cpp)
 set_target_properties(bvh_view PROPERTIES OUTPUT_NAME bvh-view)
 target_include_directories(bvh_view PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(bvh_view PRIVATE bvh::bvh)
 target_compile_definitions(bvh_view PRIVATE BVH_DEFAULT_SCENE="${BVH_DEFAULT_SCENE}")
+target_compile_options(bvh_view PRIVATE ${BVH_EXAMPLES_OPTIMISATION})
 
 # End-to-end checks of the programs on tiny scenes written here (fast also under sanitizers).
 if(BVH_WITH_TESTS)
