@@ -90,7 +90,7 @@ foreach(mode install pkgconfig subdirectory fetchcontent options versions)
     add_test(NAME consumer_${mode}
         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/consumer/check.sh ${mode} ${PROJECT_SOURCE_DIR}
                 ${CMAKE_CURRENT_BINARY_DIR}/consumer-${mode} ${CMAKE_CXX_COMPILER})
-    set_tests_properties(consumer_${mode} PROPERTIES SKIP_RETURN_CODE 77 LABELS packaging)
+    set_tests_properties(consumer_${mode} PROPERTIES SKIP_RETURN_CODE 77 LABELS packaging COST 100)
 endforeach()
 
 # A user's program over every public header, with strict warnings and -Werror: our headers
@@ -152,6 +152,8 @@ endforeach()
 add_library(bvh_diagnostic_0 OBJECT compile_fail/diagnostics.cpp)
 target_link_libraries(bvh_diagnostic_0 PRIVATE bvh::bvh)
 target_compile_definitions(bvh_diagnostic_0 PRIVATE BVH_DIAGNOSTIC=0)
-# Tests that run the build tool in this build tree must not run at the same time.
-set_tests_properties(${BVH_BUILD_DIR_TESTS} PROPERTIES RESOURCE_LOCK bvh_build_tree)
+# Tests that run the build tool in this build tree must not run at the same time; a high cost
+# makes ctest start this chain (and the slower consumer checks) first rather than last, when
+# the other job slot would idle.
+set_tests_properties(${BVH_BUILD_DIR_TESTS} PROPERTIES RESOURCE_LOCK bvh_build_tree COST 1000)
 endif()
