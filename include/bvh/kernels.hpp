@@ -69,28 +69,13 @@ struct has_enter_wide<V, Node, T,
 #endif
 
 #if BVH_HAVE_AVX2_KERNELS
-#if BVH_DISPATCH_AVX2
-// No "fma": the kernels never fuse, and user code inlined into them (a primitive's intersect,
-// a visitor) must round as it does in the rest of the program, which has no FMA either.
-#if defined(__clang__)
-#pragma clang attribute push(__attribute__((target("avx2,bmi,bmi2,lzcnt,popcnt"))), apply_to = function)
-#else
-#pragma GCC push_options
-#pragma GCC target("avx2,bmi,bmi2,lzcnt,popcnt")
-#endif
-#endif
+BVH_BEGIN_AVX2_TARGET
 #define BVH_KERNEL_LEVEL BVH_LEVEL_AVX2
 #define BVH_KERNEL_NS avx2
 #include "bvh/detail/kernels.inl"
 #undef BVH_KERNEL_NS
 #undef BVH_KERNEL_LEVEL
-#if BVH_DISPATCH_AVX2
-#if defined(__clang__)
-#pragma clang attribute pop
-#else
-#pragma GCC pop_options
-#endif
-#endif
+BVH_END_AVX2_TARGET
 // Checked here, outside the AVX2 functions: the layouts must be the ones those functions use.
 static_assert(alignof(bvh::detail::avx2::NodeRay<float, 8>) == 32 && alignof(bvh::detail::avx2::PackRay<float>) == 32,
               "AVX2 kernel types must keep their 32-byte alignment in baseline code");

@@ -66,6 +66,22 @@
 #define BVH_DISPATCH_AVX2 0
 #endif
 
+// Code between BVH_BEGIN_AVX2_TARGET and BVH_END_AVX2_TARGET (the AVX2 kernel sets) is
+// compiled for AVX2 when dispatching, whatever the flags. No "fma": the kernels never fuse,
+// and user code inlined into them (a primitive's intersect, a visitor) must round as it does
+// in the rest of the program, which has no FMA either; every kernel set rounds alike.
+#if BVH_DISPATCH_AVX2 && defined(__clang__)
+#define BVH_BEGIN_AVX2_TARGET \
+    _Pragma("clang attribute push(__attribute__((target(\"avx2,bmi,bmi2,lzcnt,popcnt\"))), apply_to = function)")
+#define BVH_END_AVX2_TARGET _Pragma("clang attribute pop")
+#elif BVH_DISPATCH_AVX2
+#define BVH_BEGIN_AVX2_TARGET _Pragma("GCC push_options") _Pragma("GCC target(\"avx2,bmi,bmi2,lzcnt,popcnt\")")
+#define BVH_END_AVX2_TARGET _Pragma("GCC pop_options")
+#else
+#define BVH_BEGIN_AVX2_TARGET
+#define BVH_END_AVX2_TARGET
+#endif
+
 // SSE2 kernels are compiled on every x86-64 build (also with AVX2 flags, where they are VEX
 // encoded), so that tests can compare each kernel set with the others on one machine.
 #if !defined(BVH_NO_SIMD) && defined(BVH_X86_64)

@@ -131,28 +131,13 @@ namespace bvh::detail::sse2 {
 #endif
 
 #if BVH_HAVE_AVX2_KERNELS
-#if BVH_DISPATCH_AVX2
-// The traversal's target (kernels.hpp): no "fma", so that no product is fused and every set
-// rounds alike.
-#if defined(__clang__)
-#pragma clang attribute push(__attribute__((target("avx2,bmi,bmi2,lzcnt,popcnt"))), apply_to = function)
-#else
-#pragma GCC push_options
-#pragma GCC target("avx2,bmi,bmi2,lzcnt,popcnt")
-#endif
-#endif
+BVH_BEGIN_AVX2_TARGET
 #define BVH_BUILD_KERNEL_LEVEL BVH_LEVEL_AVX2
 namespace bvh::detail::avx2 {
 #include "bvh/detail/build_kernels.inl"
 }
 #undef BVH_BUILD_KERNEL_LEVEL
-#if BVH_DISPATCH_AVX2
-#if defined(__clang__)
-#pragma clang attribute pop
-#else
-#pragma GCC pop_options
-#endif
-#endif
+BVH_END_AVX2_TARGET
 #endif
 
 namespace bvh::detail {
