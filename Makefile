@@ -40,7 +40,7 @@ run: deps configure
 
 bench: bench-deps
 	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_BUILD_BENCH=ON $(CMAKE_FLAGS)
-	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_trace_probe bvh_trace_probe_baseline bvh_animate bvh_instances
+	cmake --build $(BUILD) -j $(JOBS) --target bvh_bench bvh_cold_build bvh_cold_build_baseline bvh_trace_probe bvh_trace_probe_baseline bvh_animate bvh_instances
 	./bench/run.sh $(BUILD) $(if $(filter full,$(BENCH)),--full) $(BENCH_ARGS)
 
 # New inputs go to $(BUILD)-fuzz/corpus; the seeds in tests/fuzz/corpus are only read.

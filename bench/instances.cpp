@@ -12,7 +12,6 @@
 // as in trace_probe.cpp. Last, the top-level build time of the N instances, ours and Embree's.
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>

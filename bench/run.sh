@@ -42,10 +42,10 @@ start=$(date +%s)
 
 # The default tree compiled with -march=native and with no -m flags (dispatching to AVX2 at
 # run time), in 8 alternating pairs of processes: flags.txt, a table in summary.md.
+scenes_dir=${BVH_SCENES_DIR:-$here/../../shared/scenes}
 probe=$build/bench/bvh_trace_probe
 : > "$out/flags.txt"
 if [ -x "$probe" ] && [ -x "${probe}_baseline" ]; then
-    scenes_dir=${BVH_SCENES_DIR:-$here/../../shared/scenes}
     for scene in "$scenes_dir/stanford-bunny.off" "$scenes_dir/armadillo.off"; do
         [ -f "$scene" ] || scene=$here/../scenes/stanford-bunny.off
         for round in 1 2 3 4 5 6 7 8; do
@@ -61,7 +61,7 @@ fi
 # An animated bunny, 100 frames: refit against rebuild against Embree's refit (animate.csv).
 animate=$build/bench/bvh_animate
 if [ -x "$animate" ]; then
-    scene=${BVH_SCENES_DIR:-$here/../../shared/scenes}/stanford-bunny.off
+    scene=$scenes_dir/stanford-bunny.off
     [ -f "$scene" ] || scene=$here/../scenes/stanford-bunny.off
     "$animate" "$scene" 100 128 "$out/animate.csv" | tee "$out/animate.txt"
 fi
@@ -69,7 +69,6 @@ fi
 # instances, and the top-level build (instances.txt).
 instances=$build/bench/bvh_instances
 if [ -x "$instances" ]; then
-    scenes_dir=${BVH_SCENES_DIR:-$here/../../shared/scenes}
     meshes=("$here/../scenes/stanford-bunny.off")
     for m in armadillo fandisk_large; do [ -f "$scenes_dir/$m.off" ] && meshes+=("$scenes_dir/$m.off"); done
     "$instances" "${meshes[@]}" --rounds 15 | tee "$out/instances.txt"

@@ -29,15 +29,35 @@ inline double milliseconds_since(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
+/// Reads the scene and prints its "scene" line.
+template <class T>
+bvh::Mesh<T> load_scene(const Options& options) {
+    const auto start = std::chrono::steady_clock::now();
+    bvh::Mesh<T> mesh = bvh::io::load_off<T>(options.scene);
+    std::cout << "scene    " << options.scene << ": " << mesh.vertices.size() << " vertices, " << mesh.faces.size()
+              << " triangles (read in " << std::fixed << std::setprecision(1) << milliseconds_since(start) << " ms)\n";
+    return mesh;
+}
+
+/// --threads, 0 meaning every hardware thread.
+inline std::size_t thread_count(const Options& options) {
+    return options.threads != 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+}
+
+/// --camera, or a view framing `box`.
+template <class T>
+examples::Camera camera_for(const Options& options, const bvh::Aabb<T>& box) {
+    const double aspect = double(options.width) / double(options.height);
+    return options.camera.empty()
+               ? examples::Camera::framing({bvh::Vec3<double>(box.min), bvh::Vec3<double>(box.max)}, aspect)
+               : examples::Camera::parse(options.camera);
+}
+
 /// Everything after option parsing, for one concrete tree type.
 template <class Tree>
 void run(const Options& options) {
     using T = typename Tree::Scalar;
-    const auto load_start = std::chrono::steady_clock::now();
-    const bvh::Mesh<T> mesh = bvh::io::load_off<T>(options.scene);
-    const double load_ms = milliseconds_since(load_start);
-    std::cout << "scene    " << options.scene << ": " << mesh.vertices.size() << " vertices, " << mesh.faces.size()
-              << " triangles (read in " << std::fixed << std::setprecision(1) << load_ms << " ms)\n";
+    const bvh::Mesh<T> mesh = load_scene<T>(options);
 
     bvh::BuildOptions build_options;
     build_options.threads = options.threads;
@@ -45,19 +65,13 @@ void run(const Options& options) {
     const Tree tree(mesh, build_options);  // from the indexed mesh; hits map back with tree.primitive(id)
     const double build_ms = milliseconds_since(build_start);
 
-    const std::size_t threads =
-        options.threads != 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+    const std::size_t threads = thread_count(options);
     std::cout << "tree     split " << examples::to_string(options.split) << ", leaf <= " << Tree::max_leaf_triangles
               << ", " << (sizeof(T) == 4 ? "float" : "double") << ", " << threads << " thread(s)\n"
               << tree.stats() << "\n"
               << "build    " << build_ms << " ms\n";
 
-    const auto bounds = tree.bounds();
-    const double aspect = double(options.width) / double(options.height);
-    const examples::Camera camera =
-        options.camera.empty()
-            ? examples::Camera::framing({bvh::Vec3<double>(bounds.min), bvh::Vec3<double>(bounds.max)}, aspect)
-            : examples::Camera::parse(options.camera);
+    const examples::Camera camera = camera_for(options, tree.bounds());
     std::cout << "camera   " << camera.to_string() << "\n";
 
     const auto shaded = examples::render_shaded(tree, camera, options.width, options.height, threads);

@@ -11,7 +11,6 @@
 #include <iostream>
 #include <sstream>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "camera.hpp"
@@ -27,28 +26,9 @@ namespace {
 using Tree = bvh::Bvh<bvh::Triangle<float>>;
 using Top = bvh::Bvh<bvh::Instance<Tree>>;
 
-bvh::Mesh<float> load_scene(const Options& options) {
-    const auto start = std::chrono::steady_clock::now();
-    bvh::Mesh<float> mesh = bvh::io::load_off<float>(options.scene);
-    std::cout << "scene    " << options.scene << ": " << mesh.vertices.size() << " vertices, " << mesh.faces.size()
-              << " triangles (read in " << std::fixed << std::setprecision(1) << milliseconds_since(start) << " ms)\n";
-    return mesh;
-}
-
-std::size_t thread_count(const Options& options) {
-    return options.threads != 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-}
-
-examples::Camera camera_for(const Options& options, const bvh::Aabb<float>& box) {
-    const double aspect = double(options.width) / double(options.height);
-    return options.camera.empty()
-               ? examples::Camera::framing({bvh::Vec3<double>(box.min), bvh::Vec3<double>(box.max)}, aspect)
-               : examples::Camera::parse(options.camera);
-}
-
-/// Renders, writes `path` and prints the render line; returns the render's seconds.
+/// Renders, writes `path` and prints the render line.
 template <class Scene>
-double render_to(const Scene& scene, const examples::Camera& camera, const Options& options, const std::string& path,
+void render_to(const Scene& scene, const examples::Camera& camera, const Options& options, const std::string& path,
                  const char* label) {
     const auto shaded = examples::render_shaded(scene, camera, options.width, options.height, thread_count(options));
     const double rays = double(options.width * options.height);
@@ -57,7 +37,6 @@ double render_to(const Scene& scene, const examples::Camera& camera, const Optio
               << shaded.seconds * 1e3 << " ms, " << std::setprecision(2) << rays / shaded.seconds * 1e-6
               << " Mrays/s, hit fraction " << std::setprecision(3) << double(shaded.hits) / rays << " -> " << path
               << "\n";
-    return shaded.seconds;
 }
 
 /// "1038 bytes", "42.5 KB", "3.7 MB".
@@ -76,7 +55,7 @@ std::string memory_text(std::size_t bytes) {
 }  // namespace
 
 void run_instances(const Options& options) {
-    const bvh::Mesh<float> mesh = load_scene(options);
+    const bvh::Mesh<float> mesh = load_scene<float>(options);
     bvh::BuildOptions build_options;
     build_options.threads = options.threads;
     auto start = std::chrono::steady_clock::now();
@@ -112,7 +91,7 @@ void run_instances(const Options& options) {
 }
 
 void run_animation(const Options& options) {
-    const bvh::Mesh<float> rest = load_scene(options);
+    const bvh::Mesh<float> rest = load_scene<float>(options);
     const bvh::Aabb<float> rest_box = examples::mesh_bounds(rest);
     bvh::BuildOptions build_options;
     build_options.threads = options.threads;

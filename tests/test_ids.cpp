@@ -42,11 +42,14 @@ TEMPLATE_TEST_CASE("primitive(hit->primitive) is the input triangle the brute fo
         for (std::uint32_t id = 0; id < scene.triangles.size(); ++id)
             wrong_id += !test::same_primitive(tree.primitive(id), scene.triangles[id]);
         CHECK(wrong_id == 0);
-        // leaf_primitives()[i] is the input primitive original_index(i); primitives() is the same view.
+        // leaf_primitives()[i] and primitives()[i] (the contract's name of the same view) are the
+        // input primitive original_index(i).
         std::size_t wrong_leaf = 0;
-        for (std::size_t i = 0; i < tree.size(); ++i)
-            wrong_leaf += !test::same_primitive(tree.leaf_primitives()[i], scene.triangles[tree.original_index(i)]) ||
-                          !test::same_primitive(tree.primitives()[i], tree.leaf_primitives()[i]);
+        for (std::size_t i = 0; i < tree.size(); ++i) {
+            const auto& input = scene.triangles[tree.original_index(i)];
+            wrong_leaf += !test::same_primitive(tree.leaf_primitives()[i], input) ||
+                          !test::same_primitive(tree.primitives()[i], input);
+        }
         CHECK(wrong_leaf == 0);
     }
 }

@@ -369,7 +369,7 @@ TEMPLATE_TEST_CASE("kernel sets: every set builds the same tree, bit for bit", "
     // Large enough for nodes of every binning path: 32 bins above 128 primitives, 16 bins,
     // and the small nodes' sorts and sweeps (<= 16 and <= 32).
     scenes.push_back({"soup", bvh_support::random_soup<T>(20000, 11, 1.0, 0.02)});
-    // Long thin triangles in a flat slab: many centroids on one bin boundary, one flat axis.
+    // A soup flattened onto the plane z = 0.25: every centroid on one z, one flat axis.
     scenes.push_back({"slab", bvh_support::random_soup<T>(6000, 12, 1.0, 0.3)});
     for (auto& t : scenes.back().triangles) t.p0[2] = t.p1[2] = t.p2[2] = T(0.25);
     // Tiny coordinates: built in a scaled frame (frame.hpp).
@@ -397,7 +397,6 @@ TEMPLATE_TEST_CASE("kernel sets: every set builds the same tree, bit for bit", "
     for (const Scene& scene : scenes) {
         for (const std::size_t threads : {std::size_t(1), std::size_t(2)}) {
             INFO(scene.name << ", " << threads << " thread(s)");
-            // The binned SAH (the default) and the full sweep (its large nodes' radix path).
             // The binned SAH (the default) and the full sweep (its large nodes' radix path; not
             // on the bunny, where it is slow in the sanitizer builds).
             const bool sweep_too = scene.triangles.size() <= 20000;

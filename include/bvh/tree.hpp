@@ -211,7 +211,8 @@ public:
         if constexpr (callable) walk_ray(ray, visitor);
     }
 
-    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input index.
+    /// The nearest hit with t in [ray.tmin, ray.tmax], or nothing. Hit::primitive is the input
+    /// index (InstanceHit::instance for a tree of instances).
     std::optional<HitType> closest_hit(const Ray<Scalar>& ray) const {
         detail::NoCounters counters;
         return closest_hit(ray, counters);
@@ -335,7 +336,7 @@ private:
                 });
             };
             // Scenes of ordinary size (nearly all) trace the caller's ray as it is: no copy into
-            // a framed ray, no second validity check (both cost a root-missing ray 10 % of its
+            // a framed ray, no second validity check (both cost a root-missing ray a sixth of its
             // instructions).
             if (BVH_LIKELY(frame_.identity())) return trace(ray);
             const auto framed = frame_.to(ray, bounds_);

@@ -72,10 +72,15 @@ struct Sphere {
     double radius;
     bvh::Aabb<double> bounds() const { return {center - radius, center + radius}; }
     bvh::Vec3<double> centroid() const { return center; }
+    // Products through bvh::opaque: never fused into multiply-adds, so the tree's walk and the
+    // brute force below (inlined elsewhere) get the same t for a grazing ray.
+    static double dot(const bvh::Vec3<double>& u, const bvh::Vec3<double>& w) {
+        return (bvh::opaque(u.x * w.x) + bvh::opaque(u.y * w.y)) + bvh::opaque(u.z * w.z);
+    }
     std::optional<bvh::Hit<double>> intersect(const bvh::Ray<double>& ray) const {
         const bvh::Vec3<double> oc = ray.origin - center;
-        const double a = glm::dot(ray.direction, ray.direction), b = glm::dot(oc, ray.direction);
-        const double discriminant = b * b - a * (glm::dot(oc, oc) - radius * radius);
+        const double a = dot(ray.direction, ray.direction), b = dot(oc, ray.direction);
+        const double discriminant = bvh::opaque(b * b) - bvh::opaque(a * (dot(oc, oc) - bvh::opaque(radius * radius)));
         if (discriminant < 0) return std::nullopt;
         const double root = std::sqrt(discriminant);
         for (const double t : {(-b - root) / a, (-b + root) / a})
