@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <iterator>
 #include <limits>
 #include <stdexcept>
 #include <string>
@@ -71,12 +72,26 @@ TEMPLATE_TEST_CASE("bad rays: non-finite, zero-direction and empty-interval rays
     const Tree tree(triangles);
     const Tree empty_tree;
     REQUIRE(tree.closest_hit({{T(0.1), T(0.2), T(-3)}, {T(0), T(0), T(1)}}));
+    // Each kernel set checks the rays it traces itself (SSE and AVX2 with vector compares).
+    std::vector<Tree> per_isa;
+    for (const bvh::Isa isa : {bvh::Isa::scalar, bvh::Isa::sse2, bvh::Isa::avx2}) {
+        if (!bvh::isa_available(isa)) continue;
+        bvh::BuildOptions options;
+        options.isa = isa;
+        per_isa.emplace_back(triangles, options);
+        REQUIRE(per_isa.back().closest_hit({{T(0.1), T(0.2), T(-3)}, {T(0), T(0), T(1)}}));
+    }
     const auto rays = bad_rays<T>();
     for (const auto& ray : rays) {
         CHECK_FALSE(bvh::is_valid(ray));
         CHECK_FALSE(tree.closest_hit(ray));
         CHECK_FALSE(tree.any_hit(ray));
         CHECK_FALSE(empty_tree.closest_hit(ray));
+        for (const Tree& t : per_isa) {
+            INFO(bvh::to_string(t.isa()));
+            CHECK_FALSE(t.closest_hit(ray));
+            CHECK_FALSE(t.any_hit(ray));
+        }
         std::size_t visits = 0;
         tree.traverse(ray, [&](const bvh::Triangle<T>&, std::uint32_t, bvh::Ray<T>&) { return ++visits, false; });
         CHECK(visits == 0);
@@ -84,6 +99,44 @@ TEMPLATE_TEST_CASE("bad rays: non-finite, zero-direction and empty-interval rays
         for (const auto& t : triangles) triangle_hits += t.intersect(ray).has_value();
         CHECK(triangle_hits == 0);
     }
+}
+
+TEMPLATE_TEST_CASE("bad rays: every kernel set's own validity check agrees with is_valid", "[robust][bad_rays][isa]",
+                   float, double) {
+    using T = TestType;
+    const T specials[] = {T(0),
+                          -T(0),
+                          T(1),
+                          T(-2.5),
+                          std::numeric_limits<T>::denorm_min(),
+                          -std::numeric_limits<T>::min(),
+                          std::numeric_limits<T>::max(),
+                          -std::numeric_limits<T>::max(),
+                          std::numeric_limits<T>::infinity(),
+                          -std::numeric_limits<T>::infinity(),
+                          std::numeric_limits<T>::quiet_NaN()};
+    bvh_support::Random random(515);
+    std::size_t checked = 0, valid = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        // Each of the eight values special with probability 1/4, else ordinary.
+        T v[8];
+        for (T& x : v)
+            x = random.below(4) == 0 ? specials[random.below(std::uint32_t(std::size(specials)))] : T(random.uniform(-10, 10));
+        const bvh::Ray<T> ray{{v[0], v[1], v[2]}, {v[3], v[4], v[5]}, v[6], v[7]};
+        const bool expected = bvh::is_valid(ray);
+        valid += expected;
+        bvh::detail::for_each_kernel_set([&](auto set) {
+            ++checked;
+            if (decltype(set)::valid(ray) != expected) {
+                FAIL_CHECK(bvh::to_string(decltype(set)::isa)
+                           << ": origin " << v[0] << ' ' << v[1] << ' ' << v[2] << " direction " << v[3] << ' ' << v[4]
+                           << ' ' << v[5] << " interval " << v[6] << ' ' << v[7] << ": expected " << expected);
+            }
+        });
+    }
+    CHECK(valid > 1000);  // both answers are well represented
+    CHECK(valid < 19000);
+    CHECK(checked >= 20000);
 }
 
 TEMPLATE_TEST_CASE("bad rays: extreme but valid rays give finite answers inside their interval",

@@ -328,30 +328,32 @@ private:
 
     template <class Counters>
     std::optional<HitType> closest_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
-        if (!is_valid(ray) || wide_.nodes.empty()) return std::nullopt;
+        if (wide_.nodes.empty()) return std::nullopt;
         if constexpr (packed) {
+            // The kernels check the ray they are given (valid_ray): the caller's, or the framed one.
             const auto trace = [&](const Ray<Scalar>& r) {
                 return detail::with_kernels(isa_, [&](auto kernels) {
                     return decltype(kernels)::closest_hit(wide_.nodes.data(), storage_.packs(), r, counters);
                 });
             };
             // Scenes of ordinary size (nearly all) trace the caller's ray as it is: no copy into
-            // a framed ray, no second validity check (both cost a root-missing ray a sixth of its
+            // a framed ray (its long double offset costs a root-missing ray a sixth of its
             // instructions).
             if (BVH_LIKELY(frame_.identity())) return trace(ray);
+            if (!is_valid(ray)) return std::nullopt;  // before frame_.to, which needs finite values
             const auto framed = frame_.to(ray, bounds_);
-            if (!is_valid(framed.ray)) return std::nullopt;
             auto hit = trace(framed.ray);
             if (hit) hit->t = framed.to_caller(hit->t);
             return hit;
         } else {
+            if (!is_valid(ray)) return std::nullopt;
             return intersect_primitives<false>(ray, counters);
         }
     }
 
     template <class Counters>
     bool any_hit_checked(const Ray<Scalar>& ray, Counters& counters) const {
-        if (!is_valid(ray) || wide_.nodes.empty()) return false;
+        if (wide_.nodes.empty()) return false;
         if constexpr (packed) {
             const auto trace = [&](const Ray<Scalar>& r) {
                 return detail::with_kernels(isa_, [&](auto kernels) {
@@ -359,10 +361,9 @@ private:
                 });
             };
             if (BVH_LIKELY(frame_.identity())) return trace(ray);  // as closest_hit_checked
-            const auto framed = frame_.to(ray, bounds_);
-            return is_valid(framed.ray) && trace(framed.ray);
+            return is_valid(ray) && trace(frame_.to(ray, bounds_).ray);
         } else {
-            return intersect_primitives<true>(ray, counters).has_value();
+            return is_valid(ray) && intersect_primitives<true>(ray, counters).has_value();
         }
     }
 

@@ -28,7 +28,7 @@ struct NodeRay {
     V inverse_x, inverse_y, inverse_z;  ///< 1 / direction, for the near planes
     V far_x, far_y, far_z;              ///< the same times pad (tmin >= 0), for the far planes
     V tmin, tfar;                       ///< tfar: padded_far(tmax) (tmin >= 0), else tmax
-    std::size_t near_x, near_y, near_z, far_offset_x, far_offset_y, far_offset_z;
+    std::size_t near_x, near_y, near_z;  ///< byte offsets of the near planes (the far ones: see intersect)
     int octant;
     /// tmin < 0: exits may be negative, and the pad cannot be folded into the reciprocal
     /// (it would pull a negative exit towards the start); each exit is padded as BoxRay does.
@@ -46,9 +46,7 @@ struct NodeRay {
         // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
         const bool nx = std::signbit(inverse.x), ny = std::signbit(inverse.y), nz = std::signbit(inverse.z);
         using Node = WideNode<T, W>;
-        near_x = Node::plane_offset(0, nx), far_offset_x = Node::plane_offset(0, !nx);
-        near_y = Node::plane_offset(1, ny), far_offset_y = Node::plane_offset(1, !ny);
-        near_z = Node::plane_offset(2, nz), far_offset_z = Node::plane_offset(2, !nz);
+        near_x = Node::plane_offset(0, nx), near_y = Node::plane_offset(1, ny), near_z = Node::plane_offset(2, nz);
         octant = int(nx) | int(ny) << 1 | int(nz) << 2;
         set_tmax(ray.tmax);
     }
@@ -422,8 +420,32 @@ struct LeafByReference {
     void result() const {}  // the caller reads its leaf
 };
 
+/// is_valid(ray). For float rays under SSE, a few vector instructions instead of six isfinite
+/// branches and more: a sixth of a scene-missing ray's instructions, and each visit of an
+/// instance's tree pays it too (callgrind).
+template <class T>
+BVH_ALWAYS_INLINE bool valid_ray(const Ray<T>& ray) {
+#if BVH_KERNEL_LEVEL >= BVH_LEVEL_SSE2
+    if constexpr (std::is_same_v<T, float>) {
+        static_assert(sizeof(Ray<float>) == 8 * sizeof(float), "Ray<float>: origin, direction, tmin, tmax, unpadded");
+        float f[8];
+        std::memcpy(f, &ray, sizeof f);
+        const __m128 a = _mm_loadu_ps(f), b = _mm_loadu_ps(f + 4);  // ox oy oz dx | dy dz tmin tmax
+        const __m128 zero = _mm_setzero_ps();
+        // x - x is 0 for a finite x and NaN for an infinite or NaN one.
+        const int finite = _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(a, a), zero)) |
+                           _mm_movemask_ps(_mm_cmpeq_ps(_mm_sub_ps(b, b), zero)) << 4;
+        const int nonzero = _mm_movemask_ps(_mm_cmpneq_ps(a, zero)) | _mm_movemask_ps(_mm_cmpneq_ps(b, zero)) << 4;
+        // tmin < tmax also rejects a NaN bound; tmax may be +inf.
+        return (finite & 0x3f) == 0x3f && (nonzero & 0x38) != 0 && ray.tmin < ray.tmax;
+    }
+#endif
+    return is_valid(ray);
+}
+
 /// The entry points of this kernel set, as static members so that a caller holding the set's
-/// type (from with_kernels) reaches all of them.
+/// type (from with_kernels) reaches all of them. closest_hit and any_hit check the ray
+/// themselves (valid_ray): an invalid one hits nothing.
 struct Set {
 #if BVH_KERNEL_LEVEL == BVH_LEVEL_AVX2
     static constexpr Isa isa = Isa::avx2;
@@ -436,6 +458,7 @@ struct Set {
     template <class T, int W, class Counters>
     static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
                                              const Ray<T>& ray, Counters& counters) {
+        if (!valid_ray(ray)) return std::nullopt;
         return walk<Order::octant>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, false>(packs, ray), counters);
     }
 
@@ -443,6 +466,7 @@ struct Set {
     template <class T, int W, class Counters>
     static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
                         Counters& counters) {
+        if (!valid_ray(ray)) return false;
         return walk<Order::lanes>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, true>(packs, ray), counters);
     }
 
@@ -511,6 +535,12 @@ struct Set {
         const unsigned hits = node_ray.intersect(node, keys);
         store(entry, keys);
         return hits;
+    }
+
+    /// valid_ray on its own (for tests): is_valid(ray), computed as this set computes it.
+    template <class T>
+    static bool valid(const Ray<T>& ray) {
+        return valid_ray(ray);
     }
 
     /// The pack test of one lane on its own (for tests): the hit the walk would take from it.
