@@ -18,6 +18,9 @@
 #if defined(__GNUC__) || defined(__clang__)
 /// Per-node and per-primitive tests must be inlined into the traversal loop: g++ 12 kept the
 /// box test out of line, a call per box that was 26 % of the bunny's trace profile (perf).
+/// So must the ray's set-up that the walk keeps in registers: in a translation unit holding
+/// many tree types (the benchmark's), g++ 12 called RayTest's and PackRay's constructors and
+/// RayTest::set_limit, and that walk traced the bunny's rays 15 % slower.
 #define BVH_ALWAYS_INLINE inline __attribute__((always_inline))
 #define BVH_LIKELY(x) __builtin_expect(!!(x), 1)
 #define BVH_UNLIKELY(x) __builtin_expect(!!(x), 0)

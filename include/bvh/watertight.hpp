@@ -39,7 +39,7 @@ struct WatertightRay {
     T scale = 1;
 
     /// `rescale` = false keeps scale at 1 (the tree scales its rays and packs itself).
-    explicit WatertightRay(const Ray<T>& ray, bool rescale = true) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
+    BVH_ALWAYS_INLINE explicit WatertightRay(const Ray<T>& ray, bool rescale = true) : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
         if (rescale) scale = scale_for(ray.direction);
         const Vec3<T> d = ray.direction * scale;
         const T ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);

@@ -34,7 +34,7 @@ struct NodeRay {
     /// (it would pull a negative exit towards the start); each exit is padded as BoxRay does.
     bool signed_exits;
 
-    explicit NodeRay(const Ray<T>& ray) : signed_exits(ray.tmin < 0) {
+    BVH_ALWAYS_INLINE explicit NodeRay(const Ray<T>& ray) : signed_exits(ray.tmin < 0) {
         const Vec3<T> inverse = T(1) / ray.direction;
         const Vec3<T> far = signed_exits ? inverse : inverse * pad;
         origin_x = splat_as<T, W>(ray.origin.x), origin_y = splat_as<T, W>(ray.origin.y);
@@ -51,23 +51,22 @@ struct NodeRay {
         set_tmax(ray.tmax);
     }
 
-    void set_tmax(T tmax) { tfar = splat_as<T, W>(signed_exits ? tmax : BoxRay<T>::padded_far(tmax)); }
+    BVH_ALWAYS_INLINE void set_tmax(T tmax) { tfar = splat_as<T, W>(signed_exits ? tmax : BoxRay<T>::padded_far(tmax)); }
 
     /// Bit i set when the ray meets child i's box within [tmin, tmax] (exit padded by
     /// 1 + 2 gamma(3), Ize 2013); entry holds the entry distances. Unused lanes hold the
     /// empty box, whose entry is +inf.
     BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, V& entry) const {
         const char* base = reinterpret_cast<const char*>(&node);
-        const auto planes = [base](std::size_t offset) { return load_as<T, W>(reinterpret_cast<const T*>(base + offset)); };
-        const V enter_x = (planes(near_x) - origin_x) * inverse_x;
-        const V enter_y = (planes(near_y) - origin_y) * inverse_y;
-        const V enter_z = (planes(near_z) - origin_z) * inverse_z;
+        const V enter_x = (load_at<T, W>(base, near_x) - origin_x) * inverse_x;
+        const V enter_y = (load_at<T, W>(base, near_y) - origin_y) * inverse_y;
+        const V enter_z = (load_at<T, W>(base, near_z) - origin_z) * inverse_z;
         // The far planes of an axis are the near ones' other half (lo <-> hi): one xor instead
         // of three more offsets held in registers.
         constexpr std::size_t other = W * sizeof(T);
-        const V exit_x = (planes(near_x ^ other) - origin_x) * far_x;
-        const V exit_y = (planes(near_y ^ other) - origin_y) * far_y;
-        const V exit_z = (planes(near_z ^ other) - origin_z) * far_z;
+        const V exit_x = (load_at<T, W>(base, near_x ^ other) - origin_x) * far_x;
+        const V exit_y = (load_at<T, W>(base, near_y ^ other) - origin_y) * far_y;
+        const V exit_z = (load_at<T, W>(base, near_z ^ other) - origin_z) * far_z;
         // NaN-aware (0 * inf from an origin on a plane): the running bound is the second operand.
         entry = vmax(enter_z, vmax(enter_y, vmax(enter_x, tmin)));
         V exit = vmin(exit_z, vmin(exit_y, vmin(exit_x, tfar)));
@@ -84,7 +83,7 @@ struct NodeRegion {
     /// The region is clamped to finite values: an unused lane's box is [+inf, -inf], which an
     /// infinite region would overlap (and its index 0, the root, would be entered again). Every
     /// used box is finite, so the clamp changes no answer.
-    explicit NodeRegion(const Aabb<T>& region)
+    BVH_ALWAYS_INLINE explicit NodeRegion(const Aabb<T>& region)
         : min_x(splat_as<T, W>(finite(region.min.x))), min_y(splat_as<T, W>(finite(region.min.y))),
           min_z(splat_as<T, W>(finite(region.min.z))), max_x(splat_as<T, W>(finite(region.max.x))),
           max_y(splat_as<T, W>(finite(region.max.y))), max_z(splat_as<T, W>(finite(region.max.z))) {}
@@ -113,7 +112,7 @@ struct PackRay {
     WatertightRay<T> scalar;                   ///< the same ray, for the per-lane tail
 
     /// The tree scales the ray and its packs to the scene's frame itself (no rescale here).
-    explicit PackRay(const Ray<T>& ray) : scalar(ray, false) {
+    BVH_ALWAYS_INLINE explicit PackRay(const Ray<T>& ray) : scalar(ray, false) {
         origin_x = splat_as<T, 4>(scalar.origin_x), origin_y = splat_as<T, 4>(scalar.origin_y);
         origin_z = splat_as<T, 4>(scalar.origin_z);
         shear_x = splat_as<T, 4>(scalar.shear_x), shear_y = splat_as<T, 4>(scalar.shear_y);
@@ -128,16 +127,18 @@ struct PackRay {
         alignas(32) double u[4], v[4], w[4], det[4], t[4];
     };
     BVH_ALWAYS_INLINE unsigned intersect(const TrianglePack<T>& pack, Lanes& out) const {
-        const char* base = reinterpret_cast<const char*>(&pack);
-        constexpr std::size_t vertex = TrianglePack<T>::offset(1, 0);
-        const auto at = [base](std::size_t offset) { return load_as<T, 4>(reinterpret_cast<const T*>(base + offset)); };
-        const V akz = at(offset_z) - origin_z, bkz = at(vertex + offset_z) - origin_z,
-                ckz = at(2 * vertex + offset_z) - origin_z;
-        const V ax = (at(offset_x) - origin_x) - shear_x * akz, ay = (at(offset_y) - origin_y) - shear_y * akz;
-        const V bx = (at(vertex + offset_x) - origin_x) - shear_x * bkz,
-                by = (at(vertex + offset_y) - origin_y) - shear_y * bkz;
-        const V cx = (at(2 * vertex + offset_x) - origin_x) - shear_x * ckz,
-                cy = (at(2 * vertex + offset_y) - origin_y) - shear_y * ckz;
+        // The first, second and third vertices of the four triangles, each axis four lanes.
+        const char* a = reinterpret_cast<const char*>(&pack);
+        const char* b = a + TrianglePack<T>::offset(1, 0);
+        const char* c = a + TrianglePack<T>::offset(2, 0);
+        const V akz = load_at<T, 4>(a, offset_z) - origin_z, bkz = load_at<T, 4>(b, offset_z) - origin_z,
+                ckz = load_at<T, 4>(c, offset_z) - origin_z;
+        const V ax = (load_at<T, 4>(a, offset_x) - origin_x) - shear_x * akz,
+                ay = (load_at<T, 4>(a, offset_y) - origin_y) - shear_y * akz;
+        const V bx = (load_at<T, 4>(b, offset_x) - origin_x) - shear_x * bkz,
+                by = (load_at<T, 4>(b, offset_y) - origin_y) - shear_y * bkz;
+        const V cx = (load_at<T, 4>(c, offset_x) - origin_x) - shear_x * ckz,
+                cy = (load_at<T, 4>(c, offset_y) - origin_y) - shear_y * ckz;
         // Edge functions as WatertightRay::edge_function: exact in double for float input.
         const D Ax = to_double(ax), Ay = to_double(ay), Bx = to_double(bx), By = to_double(by),
                 Cx = to_double(cx), Cy = to_double(cy);
@@ -343,14 +344,14 @@ template <class T, int W>
 struct RayTest {
     NodeRay<T, W> node_ray;
     T cut;
-    explicit RayTest(const Ray<T>& ray) : node_ray(ray), cut(BoxRay<T>::padded_far(ray.tmax)), tmax(ray.tmax) {}
+    BVH_ALWAYS_INLINE explicit RayTest(const Ray<T>& ray) : node_ray(ray), cut(BoxRay<T>::padded_far(ray.tmax)), tmax(ray.tmax) {}
     BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
         return node_ray.intersect(node, keys);
     }
-    T cutoff() const { return cut; }
-    int octant() const { return node_ray.octant; }
-    T limit() const { return tmax; }
-    void set_limit(T t) {
+    BVH_ALWAYS_INLINE T cutoff() const { return cut; }
+    BVH_ALWAYS_INLINE int octant() const { return node_ray.octant; }
+    BVH_ALWAYS_INLINE T limit() const { return tmax; }
+    BVH_ALWAYS_INLINE void set_limit(T t) {
         tmax = t;
         node_ray.set_tmax(t);
         cut = BoxRay<T>::padded_far(t);
@@ -366,7 +367,7 @@ class PackLeaf {
 public:
     /// Any hit stops at its first hit, so the limit (and the walk's cut-off) never moves.
     static constexpr bool keeps_limit = Any;
-    PackLeaf(const TrianglePack<T>* packs, const Ray<T>& ray) : packs_(packs), ray_(ray) {}
+    BVH_ALWAYS_INLINE PackLeaf(const TrianglePack<T>* packs, const Ray<T>& ray) : packs_(packs), ray_(ray) {}
 
     BVH_ALWAYS_INLINE const void* address(std::uint32_t first) const { return packs_ + first; }
     BVH_ALWAYS_INLINE bool operator()(std::uint32_t first, std::uint32_t count, T& tmax) {
@@ -392,7 +393,7 @@ public:
         return false;
     }
     /// The nearest hit (closest hit), or whether anything was hit (any hit).
-    auto result() const {
+    BVH_ALWAYS_INLINE auto result() const {
         if constexpr (Any)
             return found_;
         else

@@ -284,3 +284,8 @@ template <class T, int N>
 BVH_ALWAYS_INLINE vec<T, N> load_as(const T* p) {
     return load(p, (vec<T, N>*)nullptr);
 }
+/// N lanes from `offset` bytes into `base`.
+template <class T, int N>
+BVH_ALWAYS_INLINE vec<T, N> load_at(const char* base, std::size_t offset) {
+    return load(reinterpret_cast<const T*>(base + offset), (vec<T, N>*)nullptr);
+}
