@@ -421,9 +421,9 @@ struct LeafByReference {
     void result() const {}  // the caller reads its leaf
 };
 
-/// is_valid(ray). For float rays under SSE, a few vector instructions instead of six isfinite
-/// branches and more: a sixth of a scene-missing ray's instructions, and each visit of an
-/// instance's tree pays it too (callgrind).
+/// is_valid(ray). Under SSE, a few vector compares instead of six isfinite branches and more:
+/// a sixth of a scene-missing ray's instructions, paid again at each visit of an instance's
+/// tree (callgrind).
 template <class T>
 BVH_ALWAYS_INLINE bool valid_ray(const Ray<T>& ray) {
 #if BVH_KERNEL_LEVEL >= BVH_LEVEL_SSE2
@@ -439,6 +439,17 @@ BVH_ALWAYS_INLINE bool valid_ray(const Ray<T>& ray) {
         const int nonzero = _mm_movemask_ps(_mm_cmpneq_ps(a, zero)) | _mm_movemask_ps(_mm_cmpneq_ps(b, zero)) << 4;
         // tmin < tmax also rejects a NaN bound; tmax may be +inf.
         return (finite & 0x3f) == 0x3f && (nonzero & 0x38) != 0 && ray.tmin < ray.tmax;
+    } else if constexpr (std::is_same_v<T, double>) {
+        static_assert(sizeof(Ray<double>) == 8 * sizeof(double), "Ray<double>: origin, direction, tmin, tmax, unpadded");
+        double f[8];
+        std::memcpy(f, &ray, sizeof f);
+        const __m128d a = _mm_loadu_pd(f), b = _mm_loadu_pd(f + 2), c = _mm_loadu_pd(f + 4);  // ox oy | oz dx | dy dz
+        const __m128d zero = _mm_setzero_pd();
+        const int finite = _mm_movemask_pd(_mm_cmpeq_pd(_mm_sub_pd(a, a), zero)) |
+                           _mm_movemask_pd(_mm_cmpeq_pd(_mm_sub_pd(b, b), zero)) << 2 |
+                           _mm_movemask_pd(_mm_cmpeq_pd(_mm_sub_pd(c, c), zero)) << 4;
+        const int nonzero = _mm_movemask_pd(_mm_cmpneq_pd(b, zero)) << 2 | _mm_movemask_pd(_mm_cmpneq_pd(c, zero)) << 4;
+        return finite == 0x3f && (nonzero & 0x38) != 0 && ray.tmin < ray.tmax;
     }
 #endif
     return is_valid(ray);
