@@ -442,3 +442,106 @@ TEMPLATE_TEST_CASE("layout: the binary view is the builder's tree, node for node
     compare(bvh::Bvh<bvh::Triangle<T>, bvh::BinnedSahSplit<>, 4, 4>(triangles));
     compare(bvh::Bvh<bvh::Triangle<T>, bvh::BinnedSahSplit<>, 4, 2>(triangles));
 }
+
+namespace {
+
+/// The octant orders of `node` the plain way: per octant, the used lanes (a prefix) stably
+/// sorted by their box centre projected on the octant's diagonal, unused lanes in place, and
+/// the opposite octant the reverse of the used lanes. Keys as set_octant_orders defines them:
+/// in double, ((+-cx) + (+-cy)) + cz with c = lo / 2 + hi / 2, each half rounded on its own.
+template <class T, int W>
+std::array<std::array<int, W>, 8> octant_orders_by_sorting(const bvh::WideNode<T, W>& node) {
+    int used = 0;
+    while (used < W && node.used(used)) ++used;
+    const auto centre = [](T lo, T hi) { return bvh::opaque(double(lo) / 2) + bvh::opaque(double(hi) / 2); };
+    std::array<std::array<int, W>, 8> orders{};
+    for (int octant = 0; octant < 4; ++octant) {
+        std::array<double, W> key{};
+        for (int lane = 0; lane < used; ++lane) {
+            const double x = centre(node.lo_x[lane], node.hi_x[lane]);
+            const double y = centre(node.lo_y[lane], node.hi_y[lane]);
+            const double z = centre(node.lo_z[lane], node.hi_z[lane]);
+            key[std::size_t(lane)] = ((octant & 1 ? -x : x) + (octant & 2 ? -y : y)) + z;
+        }
+        std::array<int, W>& forward = orders[std::size_t(octant)];
+        std::array<int, W>& backward = orders[std::size_t(7 - octant)];
+        for (int lane = 0; lane < W; ++lane) forward[std::size_t(lane)] = backward[std::size_t(lane)] = lane;
+        std::stable_sort(forward.begin(), forward.begin() + used,
+                         [&](int a, int b) { return key[std::size_t(a)] < key[std::size_t(b)]; });
+        std::reverse_copy(forward.begin(), forward.begin() + used, backward.begin());
+    }
+    return orders;
+}
+
+/// A coordinate drawn to make ties: few distinct values per node, signed zeros, subnormals,
+/// and the largest magnitudes (for double boxes, keys that overflow to infinity).
+template <class T>
+T tied_coordinate(bvh_support::Random& random, int style) {
+    switch (style) {
+        case 0: return T(int(random.below(5)) - 2);
+        case 1: return T(int(random.below(3)) - 1) * T(0.5);
+        case 2: return random.below(2) ? T(-0.0) : T(0.0);
+        case 3: return T(random.below(3)) * std::numeric_limits<T>::denorm_min();
+        case 4: return T(int(random.below(3)) - 1) * std::numeric_limits<T>::max();
+        default: return T(random.uniform(-1, 1));
+    }
+}
+
+template <class T, int W>
+void check_octant_orders_on_random_nodes(std::size_t nodes) {
+    bvh_support::Random random(20261219u + std::uint32_t(W) * 8u + std::uint32_t(sizeof(T)));
+    std::size_t wrong = 0;
+    std::string first;
+    for (std::size_t n = 0; n < nodes; ++n) {
+        bvh::WideNode<T, W> node;
+        node.clear();
+        const int used = 1 + int(random.below(std::uint32_t(W)));
+        const int style = int(random.below(6));
+        for (int lane = 0; lane < used; ++lane) {
+            bvh::Aabb<T> box;
+            for (int axis = 0; axis < 3; ++axis) {
+                const T a = tied_coordinate<T>(random, style), b = tied_coordinate<T>(random, style);
+                box.min[axis] = std::min(a, b);
+                box.max[axis] = random.below(4) == 0 ? box.min[axis] : std::max(a, b);  // points tie more
+            }
+            node.set_box(lane, box);
+            node.meta[lane] = random.below(256) << 24 | random.below(1u << 24);  // stale orders
+        }
+        for (int lane = used; lane < W; ++lane) node.meta[lane] = random.below(1u << 24);
+        std::array<std::uint32_t, W> counts{};
+        for (int lane = 0; lane < W; ++lane) counts[std::size_t(lane)] = node.count(lane);
+        bvh::detail::set_octant_orders(node);
+        const auto expected = octant_orders_by_sorting(node);
+        bool same = true;
+        for (int lane = 0; lane < W; ++lane) same = same && node.count(lane) == counts[std::size_t(lane)];
+        int bad_octant = -1;
+        for (int octant = 0; octant < 8; ++octant)
+            for (int position = 0; position < W; ++position)
+                if (node.ordered_lane(octant, position) != expected[std::size_t(octant)][std::size_t(position)])
+                    bad_octant = bad_octant < 0 ? octant : bad_octant;
+        same = same && bad_octant < 0;
+        if (!same && wrong++ == 0) {
+            const int octant = std::max(bad_octant, 0);
+            std::ostringstream out;
+            out << W << "-wide node " << n << " (" << used << " used, style " << style << "): octant " << octant
+                << " order";
+            for (int position = 0; position < W; ++position) out << ' ' << node.ordered_lane(octant, position);
+            out << ", sorted";
+            for (int position = 0; position < W; ++position)
+                out << ' ' << expected[std::size_t(octant)][std::size_t(position)];
+            out << (bad_octant < 0 ? "; a leaf count changed" : "");
+            first = out.str();
+        }
+    }
+    INFO(nodes << " nodes; " << first);
+    CHECK(wrong == 0);
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("layout: octant orders are stable sorts of the box centres, opposite octants reversed",
+                   "[wide][octant]", float, double) {
+    check_octant_orders_on_random_nodes<TestType, 2>(effort(20000));
+    check_octant_orders_on_random_nodes<TestType, 4>(effort(20000));
+    check_octant_orders_on_random_nodes<TestType, 8>(effort(20000));
+}

@@ -10,13 +10,17 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "bvh/aabb.hpp"
 #include "bvh/frame.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
+#include "bvh/platform.hpp"
 #include "bvh/wide_node.hpp"
 
 namespace bvh::detail {
@@ -113,6 +117,36 @@ private:
     std::vector<std::uint8_t> own_split_;  ///< slots of the left child when n is a wide node of its own
 };
 
+/// Calls f(std::integral_constant<int, i>{}) for each i in I..., unrolled by construction: g++
+/// unrolls the nested loops of set_octant_orders only in part, and their loop branches then
+/// cost more than the bodies (2.4 times the instructions on the bunny).
+template <class F, int... I>
+BVH_ALWAYS_INLINE void unrolled_for_each(F& f, std::integer_sequence<int, I...>) {
+    (f(std::integral_constant<int, I>{}), ...);
+}
+
+/// The centre of [lo, hi] along one axis in double, as lo / 2 + hi / 2 with each half rounded
+/// on its own (no overflow for any finite box), whatever -ffp-contract says: a half fused into
+/// the sum would change the keys of subnormal double boxes and with them the orders.
+template <class T>
+BVH_ALWAYS_INLINE double box_centre(T lo, T hi) {
+    // Halves of floats are exact in double, and so is halving their sum: the same value, and
+    // no product to fuse.
+    if constexpr (std::is_same_v<T, float>) return (double(lo) + double(hi)) * 0.5;
+    else return opaque(double(lo) / 2) + opaque(double(hi) / 2);
+}
+
+/// `value` where `keep` is all ones, `other` where it is 0: a select g++ cannot turn into a
+/// branch (scalar double selects have no conditional move on x86).
+BVH_ALWAYS_INLINE double select_bits(std::uint64_t keep, double value, double other) {
+    std::uint64_t v, o;
+    std::memcpy(&v, &value, sizeof v);
+    std::memcpy(&o, &other, sizeof o);
+    v = (v & keep) | (o & ~keep);
+    std::memcpy(&value, &v, sizeof v);
+    return value;
+}
+
 /// Writes the octant orders into `node.meta` (its counts must be set already): for octant o
 /// the used lanes sorted by the centre of their box projected on the octant's diagonal
 /// (+1 or -1 per axis, the sign of the ray direction), unused lanes last. The opposite octant
@@ -121,40 +155,57 @@ template <class T, int W>
 void set_octant_orders(WideNode<T, W>& node) {
     constexpr int bits = WideNode<T, W>::order_bits;
     constexpr std::size_t lanes = std::size_t(W);
+    // Every loop runs over all W lanes, so that no branch depends on how many are used; the
+    // keys of unused lanes (NaN: their boxes are empty) decide nothing.
     int used = 0;
-    double cx[lanes], cy[lanes], cz[lanes];
+    for (int lane = 0; lane < W; ++lane) used += node.used(lane);
+    double key[lanes][4];  // octants innermost: one vector compare serves four sorts
+    double unused[lanes];  // 1 for an unused lane, else 0
     for (int lane = 0; lane < W; ++lane) {
-        node.meta[lane] &= 0xff000000u;
-        used += node.used(lane);
-        // Centres in double: no overflow for any finite float or double box.
-        cx[lane] = double(node.lo_x[lane]) / 2 + double(node.hi_x[lane]) / 2;
-        cy[lane] = double(node.lo_y[lane]) / 2 + double(node.hi_y[lane]) / 2;
-        cz[lane] = double(node.lo_z[lane]) / 2 + double(node.hi_z[lane]) / 2;
+        const double x = box_centre(node.lo_x[lane], node.hi_x[lane]);
+        const double y = box_centre(node.lo_y[lane], node.hi_y[lane]);
+        const double z = box_centre(node.lo_z[lane], node.hi_z[lane]);
+        key[lane][0] = (x + y) + z;
+        key[lane][1] = (-x + y) + z;
+        key[lane][2] = (x + -y) + z;
+        key[lane][3] = (-x + -y) + z;
+        unused[lane] = select_bits(std::uint64_t(0) - std::uint64_t(lane >= used), 1.0, 0.0);
     }
-    // Used lanes come first (the collapse fills them in order); unused ones stay last.
-    for (int octant = 0; octant < 4; ++octant) {
-        double key[lanes];
-        int order[lanes];
-        for (int lane = 0; lane < W; ++lane) {
-            order[lane] = lane;
-            if (lane < used)
-                key[lane] = (octant & 1 ? -cx[lane] : cx[lane]) + (octant & 2 ? -cy[lane] : cy[lane]) +
-                            (octant & 4 ? -cz[lane] : cz[lane]);
+    // A stable sort by counting, without branches on the keys: one compare per pair of lanes
+    // a < b says which of the two goes first: a on equal keys, and always when b is unused
+    // (used lanes come first: the collapse fills them in order). Counted in doubles, which
+    // g++ vectorises at baseline x86-64 too (64-bit integer counts stay scalar there: 1.4
+    // times the instructions).
+    double rank[lanes][4];
+    for (int a = 0; a < W; ++a)
+        for (int octant = 0; octant < 4; ++octant) rank[a][octant] = double(W - 1 - a);
+    const auto count_pair = [&](auto pair) {
+        constexpr int a = decltype(pair)::value / W, b = decltype(pair)::value % W;
+        if constexpr (a < b)
+            for (int octant = 0; octant < 4; ++octant) {
+                const double a_first = std::max(key[a][octant] <= key[b][octant] ? 1.0 : 0.0, unused[b]);
+                rank[b][octant] += a_first;
+                rank[a][octant] -= a_first;
+            }
+    };
+    unrolled_for_each(count_pair, std::make_integer_sequence<int, W * W>{});
+    // Unused lanes keep their positions (rank = lane); the reverse order reverses the used ones.
+    int forward[lanes][4], backward[lanes][4];
+    for (int lane = 0; lane < W; ++lane)
+        for (int octant = 0; octant < 4; ++octant) {
+            const int position = int(rank[lane][octant]);
+            const int is_used = -int(lane < used);
+            forward[lane][octant] = position;
+            backward[lane][octant] = position + (is_used & (used - 1 - 2 * position));
         }
-        // A stable sort by counting, without branches on the keys: lane i goes after every lane
-        // with a smaller key and every earlier lane with the same key. (An insertion sort's
-        // mispredicted branches made this a third of a refit's time.)
-        for (int i = 0; i < used; ++i) {
-            int rank = 0;
-            for (int j = 0; j < used; ++j) rank += int(key[j] < key[i]) | (int(key[j] == key[i]) & int(j < i));
-            order[rank] = i;
-        }
-        for (int position = 0; position < W; ++position) {
-            const int backward = position < used ? order[used - 1 - position] : order[position];
-            node.meta[position] |= std::uint32_t(order[position]) << (bits * octant);
-            node.meta[position] |= std::uint32_t(backward) << (bits * (7 - octant));
-        }
-    }
+    std::uint32_t orders[lanes] = {};
+    const auto place = [&](auto entry) {
+        constexpr int lane = decltype(entry)::value / 4, octant = decltype(entry)::value % 4;
+        orders[forward[lane][octant]] |= std::uint32_t(lane) << (bits * octant);
+        orders[backward[lane][octant]] |= std::uint32_t(lane) << (bits * (7 - octant));
+    };
+    unrolled_for_each(place, std::make_integer_sequence<int, W * 4>{});
+    for (int lane = 0; lane < W; ++lane) node.meta[lane] = (node.meta[lane] & 0xff000000u) | orders[lane];
 }
 
 /// The wide tree of a binary tree: nodes, root first, each node's inner children adjacent,
