@@ -5,6 +5,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "test_support.hpp"
@@ -171,4 +172,80 @@ TEMPLATE_TEST_CASE("triangles collapsed to the origin, and to the smallest subno
             CHECK(found == triangles.size());
         }
     }
+}
+
+namespace {
+
+/// A primitive whose box, centroid and refusal the test scripts: bad input of every kind at
+/// chosen places among many good primitives.
+template <class T>
+struct ScriptedBox {
+    using Scalar = T;
+    bvh::Vec3<T> low{0}, high{1}, centre{T(0.5)};
+    bool refuses = false;
+    bvh::Aabb<T> bounds() const {
+        if (refuses) throw std::invalid_argument("refused");
+        return {low, high};
+    }
+    bvh::Vec3<T> centroid() const { return centre; }
+};
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("bad input among many primitives: the lowest bad index is named, whatever is wrong with it",
+                   "[small][bad-input][refit]", float, double) {
+    using T = TestType;
+    using Box = ScriptedBox<T>;
+    const T inf = std::numeric_limits<T>::infinity(), big = std::numeric_limits<T>::max();
+    // 140,000 primitives: two chunks of validation with two threads ([0, 70000), [70000, ...)).
+    const std::vector<Box> good(140000);
+    const auto with = [&](std::initializer_list<std::pair<std::size_t, Box>> bad) {
+        std::vector<Box> boxes = good;
+        for (const auto& [index, box] : bad) boxes[index] = box;
+        return boxes;
+    };
+    const Box empty{{0, 2, 0}, {1, 1, 1}, {T(0.5), T(1.5), T(0.5)}};
+    const Box infinite{{0, 0, -inf}, {1, 1, 1}, {T(0.5), T(0.5), -inf}};
+    const Box centre_overflows{{big, big, 0}, {big, big, 1}, {inf, big, T(0.5)}};  // (low + high) / 2 in T
+    const Box centre_infinite{{0, 0, 0}, {1, 1, 1}, {T(0.5), inf, T(0.5)}};
+    Box refusing;
+    refusing.refuses = true;
+    struct Case {
+        std::vector<Box> boxes;
+        std::string message;
+    };
+    const std::vector<Case> cases{
+        {with({{100, empty}, {90000, infinite}}), "bvh::Bvh: primitive 100 has an empty bound"},
+        {with({{80000, empty}, {75000, centre_overflows}}), "bvh::Bvh: primitive 75000 has a non-finite bound"},
+        {with({{70001, infinite}, {70000, empty}}), "bvh::Bvh: primitive 70000 has an empty bound"},
+        {with({{10, refusing}, {5000, empty}}), "bvh::Bvh: primitive 10: refused"},
+        {with({{20, refusing}, {10, infinite}}), "bvh::Bvh: primitive 10 has a non-finite bound"},
+        {with({{139999, centre_overflows}}), "bvh::Bvh: primitive 139999 has a non-finite bound"},
+        {with({{123456, empty}}), "bvh::Bvh: primitive 123456 has an empty bound"},
+        {with({{42, infinite}}), "bvh::Bvh: primitive 42 has a non-finite bound"},
+        {with({{77777, centre_infinite}}), "bvh::Bvh: primitive 77777 has a non-finite bound"},
+        {with({{69999, refusing}}), "bvh::Bvh: primitive 69999: refused"},
+    };
+    bvh::Bvh<Box> tree(good);
+    for (const std::size_t threads : {std::size_t(1), std::size_t(2)}) {
+        bvh::BuildOptions options;
+        options.threads = threads;
+        for (const Case& c : cases) {
+            INFO(threads << " thread(s): " << c.message);
+            CHECK_THROWS_WITH(bvh::Bvh<Box>(c.boxes, options), c.message);
+            CHECK_THROWS_WITH(tree.refit(c.boxes), c.message);
+        }
+    }
+    // Coordinates near the largest finite value are good: their sums overflow, and the careful
+    // check accepts them.
+    const Box huge{bvh::Vec3<T>(big), bvh::Vec3<T>(big), bvh::Vec3<T>(big)};
+    const Box huge_negative{bvh::Vec3<T>(-big), bvh::Vec3<T>(-big), bvh::Vec3<T>(-big)};
+    const auto huge_ones = with({{3, huge}, {70003, huge_negative}});
+    bvh::BuildOptions two_threads;
+    two_threads.threads = 2;
+    const bvh::Bvh<Box> huge_tree(huge_ones, two_threads);
+    CHECK(huge_tree.bounds().max.x == big);
+    CHECK(huge_tree.bounds().min.z == -big);
+    tree.refit(huge_ones);
+    CHECK(tree.bounds().max.y == big);
 }

@@ -470,7 +470,8 @@ private:
     }
 
     /// Checks every primitive's bounds and centroid (throws std::invalid_argument naming the
-    /// lowest bad index) and returns the box of all; each(i, box, centroid) sees the good ones.
+    /// lowest bad index) and returns the box of all. each(i, box, centroid) sees every
+    /// primitive; those of a chunk with a bad one may be seen before the throw.
     template <class Source, class Each>
     static Aabb<Scalar> checked_bounds(const Source& primitives, Executor& executor, Each&& each) {
         Aabb<Scalar> scene;
@@ -479,36 +480,80 @@ private:
         // (the first one rethrown) names the lowest bad index, as a serial loop would.
         detail::for_each_chunk(executor, primitives.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
             Aabb<Scalar> chunk;
-            for (std::size_t i = begin; i < end; ++i) {
-                Aabb<Scalar> box;
-                Vec3<Scalar> centroid;
-                // A primitive may reject itself (an instance with a singular transform); the
-                // message gets the index, which only the tree knows. (Without exceptions the
-                // primitive's own message is printed before the abort.)
-#if BVH_EXCEPTIONS
-                try {
-                    box = primitives[i].bounds();
-                    centroid = primitives[i].centroid();
-                } catch (const std::invalid_argument& e) {
-                    throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + ": " + e.what());
-                }
-#else
-                box = primitives[i].bounds();
-                centroid = primitives[i].centroid();
-#endif
-                if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
-                    detail::throw_error(
-                        std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound"));
-                if (box.empty())
-                    detail::throw_error(
-                        std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound"));
-                each(i, box, centroid);
-                chunk.extend(box);
-            }
+            if (!bounds_if_valid(primitives, begin, end, each, chunk))
+                chunk = bounds_one_by_one(primitives, begin, end, each);
             const std::lock_guard<std::mutex> lock(scene_merge);
             scene.extend(chunk);
         });
         return scene;
+    }
+
+    /// checked_bounds() of primitives [begin, end) into `box`, without a branch per primitive:
+    /// the checks are summed over the range. False when one failed or a primitive threw, for
+    /// bounds_one_by_one to find it (`box` is then unspecified).
+    template <class Source, class Each>
+    static bool bounds_if_valid(const Source& primitives, std::size_t begin, std::size_t end, Each& each,
+                                Aabb<Scalar>& box) {
+        // x - x is 0 for a finite x, NaN for an infinite or NaN one, and a NaN stays NaN in a
+        // sum. A sum of a primitive's values is not finite when one of them is not (nor when it
+        // overflows, for coordinates near the largest finite: the careful loop then accepts).
+        Scalar not_finite = 0;
+        unsigned ordered = 1;
+        Aabb<Scalar> chunk;
+#if BVH_EXCEPTIONS
+        try {
+#endif
+            for (std::size_t i = begin; i < end; ++i) {
+                const Aabb<Scalar> bounds = primitives[i].bounds();
+                const Vec3<Scalar> centroid = primitives[i].centroid();
+                const Vec3<Scalar> sum = (bounds.min + bounds.max) + centroid;
+                const Vec3<Scalar> zero_if_finite = sum - sum;
+                not_finite += zero_if_finite.x + zero_if_finite.y + zero_if_finite.z;
+                ordered &= unsigned(bounds.min.x <= bounds.max.x) & unsigned(bounds.min.y <= bounds.max.y) &
+                           unsigned(bounds.min.z <= bounds.max.z);
+                each(i, bounds, centroid);
+                chunk.extend(bounds);
+            }
+#if BVH_EXCEPTIONS
+        } catch (...) {
+            return false;  // the careful loop rethrows it, or what an earlier primitive is found to be
+        }
+#endif
+        box = chunk;
+        return ordered != 0 && not_finite == 0;
+    }
+
+    /// checked_bounds() of primitives [begin, end), stopping at the first bad one.
+    template <class Source, class Each>
+    static Aabb<Scalar> bounds_one_by_one(const Source& primitives, std::size_t begin, std::size_t end, Each& each) {
+        Aabb<Scalar> chunk;
+        for (std::size_t i = begin; i < end; ++i) {
+            Aabb<Scalar> box;
+            Vec3<Scalar> centroid;
+            // A primitive may reject itself (an instance with a singular transform); the
+            // message gets the index, which only the tree knows. (Without exceptions the
+            // primitive's own message is printed before the abort.)
+#if BVH_EXCEPTIONS
+            try {
+                box = primitives[i].bounds();
+                centroid = primitives[i].centroid();
+            } catch (const std::invalid_argument& e) {
+                throw std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + ": " + e.what());
+            }
+#else
+            box = primitives[i].bounds();
+            centroid = primitives[i].centroid();
+#endif
+            if (!is_finite(box.min) || !is_finite(box.max) || !is_finite(centroid))
+                detail::throw_error(
+                    std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has a non-finite bound"));
+            if (box.empty())
+                detail::throw_error(
+                    std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound"));
+            each(i, box, centroid);
+            chunk.extend(box);
+        }
+        return chunk;
     }
 
     template <class Source>
