@@ -21,12 +21,9 @@ struct Triangle {
     using Scalar = T;
     Vec3<T> p0, p1, p2;
 
-    Aabb<T> bounds() const {
-        Aabb<T> box = Aabb<T>::of_point(p0);
-        box.extend(p1);
-        box.extend(p2);
-        return box;
-    }
+    /// The box of the vertices in one expression: built with Aabb::extend, g++ copied it
+    /// through the stack (4 % of a refit's validation).
+    Aabb<T> bounds() const { return {glm::min(glm::min(p0, p1), p2), glm::max(glm::max(p0, p1), p2)}; }
     /// Mean of the vertices; each is divided first so that huge coordinates do not overflow.
     Vec3<T> centroid() const { return p0 / T(3) + p1 / T(3) + p2 / T(3); }
     /// normalize(cross(p1 - p0, p2 - p0)), or the zero vector for a degenerate triangle.
