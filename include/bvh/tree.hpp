@@ -319,7 +319,7 @@ private:
         };
         detail::NoCounters counters;
         const auto framed = in_frame(ray);
-        if (!is_valid(framed.ray)) return;
+        if (!frame_.identity() && !is_valid(framed.ray)) return;  // the identity's is `ray`, checked
         Leaf leaf{storage_, visitor, ray, framed};
         detail::with_kernels(isa_, [&](auto kernels) {
             decltype(kernels)::template walk_ray<detail::Order::keys>(wide_.nodes.data(), framed.ray, leaf, counters);
@@ -346,7 +346,6 @@ private:
             if (hit) hit->t = framed.to_caller(hit->t);
             return hit;
         } else {
-            if (!is_valid(ray)) return std::nullopt;
             return intersect_primitives<false>(ray, counters);
         }
     }
@@ -363,7 +362,7 @@ private:
             if (BVH_LIKELY(frame_.identity())) return trace(ray);  // as closest_hit_checked
             return is_valid(ray) && trace(frame_.to(ray, bounds_).ray);
         } else {
-            return is_valid(ray) && intersect_primitives<true>(ray, counters).has_value();
+            return intersect_primitives<true>(ray, counters).has_value();
         }
     }
 
@@ -426,8 +425,9 @@ private:
                 return stop;
             }
         };
+        if (!is_valid(ray)) return std::nullopt;  // before in_frame, which needs finite values
         const auto framed = in_frame(ray);
-        if (!is_valid(framed.ray)) return std::nullopt;
+        if (!frame_.identity() && !is_valid(framed.ray)) return std::nullopt;  // the identity's is `ray`
         Leaf leaf{storage_, Prepared(ray), framed, std::nullopt};
         detail::with_kernels(isa_, [&](auto kernels) {
             decltype(kernels)::template walk_ray<Any ? detail::Order::lanes : detail::Order::octant>(
