@@ -78,7 +78,7 @@ BVH_BEGIN_AVX2_TARGET
 #undef BVH_KERNEL_LEVEL
 BVH_END_AVX2_TARGET
 // Checked here, outside the AVX2 functions: the layouts must be the ones those functions use.
-static_assert(alignof(bvh::detail::avx2::NodeRay<float, 8>) == 32 && alignof(bvh::detail::avx2::PackRay<float>) == 32,
+static_assert(alignof(bvh::detail::avx2::NodeRay<float, 8, false>) == 32 && alignof(bvh::detail::avx2::PackRay<float>) == 32,
               "AVX2 kernel types must keep their 32-byte alignment in baseline code");
 #endif
 

@@ -17,7 +17,10 @@ namespace bvh {
 template <class T>
 struct BoxRay {
     Vec3<T> origin;
-    Vec3<T> inverse_direction;
+    /// -1 / direction: (origin - plane) * (-1 / direction) is (plane - origin) / direction
+    /// exactly, and the same operations as the wide node test (which wants the plane as the
+    /// second operand of the subtraction), down to the sign of a zero entry.
+    Vec3<T> negated_inverse_direction;
     T tmin, tmax;
     /// Per axis, the face of a box the ray meets first (min, or max for a negative
     /// direction) and the other one, as member pointers: one load each, no branch per box.
@@ -25,13 +28,15 @@ struct BoxRay {
     Vec3<T> Aabb<T>::*far_x, Aabb<T>::*far_y, Aabb<T>::*far_z;
 
     explicit BoxRay(const Ray<T>& ray)
-        : origin(ray.origin), inverse_direction(T(1) / ray.direction), tmin(ray.tmin), tmax(ray.tmax) {
+        : origin(ray.origin), tmin(ray.tmin), tmax(ray.tmax) {
+        const Vec3<T> inverse = T(1) / ray.direction;
+        negated_inverse_direction = -inverse;
         // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
-        const auto near_face = [](T inverse) { return std::signbit(inverse) ? &Aabb<T>::max : &Aabb<T>::min; };
-        const auto far_face = [](T inverse) { return std::signbit(inverse) ? &Aabb<T>::min : &Aabb<T>::max; };
-        near_x = near_face(inverse_direction.x), far_x = far_face(inverse_direction.x);
-        near_y = near_face(inverse_direction.y), far_y = far_face(inverse_direction.y);
-        near_z = near_face(inverse_direction.z), far_z = far_face(inverse_direction.z);
+        const auto near_face = [](T reciprocal) { return std::signbit(reciprocal) ? &Aabb<T>::max : &Aabb<T>::min; };
+        const auto far_face = [](T reciprocal) { return std::signbit(reciprocal) ? &Aabb<T>::min : &Aabb<T>::max; };
+        near_x = near_face(inverse.x), far_x = far_face(inverse.x);
+        near_y = near_face(inverse.y), far_y = far_face(inverse.y);
+        near_z = near_face(inverse.z), far_z = far_face(inverse.z);
     }
 
     /// Entry distance into `box` when the ray meets it within [tmin, tmax], else false.
@@ -40,12 +45,12 @@ struct BoxRay {
     /// touches (Ize 2013, pbrt-v4). The pad is applied once to the smallest exit distance,
     /// which is the same as padding each (multiplication by a positive constant is monotone).
     BVH_ALWAYS_INLINE bool intersect(const Aabb<T>& box, T& entry) const {
-        const T enter_x = ((box.*near_x).x - origin.x) * inverse_direction.x;
-        const T enter_y = ((box.*near_y).y - origin.y) * inverse_direction.y;
-        const T enter_z = ((box.*near_z).z - origin.z) * inverse_direction.z;
-        const T exit_x = ((box.*far_x).x - origin.x) * inverse_direction.x;
-        const T exit_y = ((box.*far_y).y - origin.y) * inverse_direction.y;
-        const T exit_z = ((box.*far_z).z - origin.z) * inverse_direction.z;
+        const T enter_x = (origin.x - (box.*near_x).x) * negated_inverse_direction.x;
+        const T enter_y = (origin.y - (box.*near_y).y) * negated_inverse_direction.y;
+        const T enter_z = (origin.z - (box.*near_z).z) * negated_inverse_direction.z;
+        const T exit_x = (origin.x - (box.*far_x).x) * negated_inverse_direction.x;
+        const T exit_y = (origin.y - (box.*far_y).y) * negated_inverse_direction.y;
+        const T exit_z = (origin.z - (box.*far_z).z) * negated_inverse_direction.z;
         // NaN-aware: a NaN distance (first argument) leaves the running bound unchanged.
         const T t_enter = robust_max(enter_z, robust_max(enter_y, robust_max(enter_x, tmin)));
         const T t_exit = robust_min(exit_z, robust_min(exit_y, robust_min(exit_x, std::numeric_limits<T>::infinity())));

@@ -20,28 +20,33 @@ BVH_ALWAYS_INLINE V opaque_vector(V x) {
 // ---------------------------------------------------------------------------------------
 // Ray against the W boxes of a wide node: the slab test of ray_box.hpp lane by lane.
 
-template <class T, int W>
+template <class T, int W, bool SignedExits>
 struct NodeRay {
     using V = vec<T, W>;
     static constexpr T pad = 1 + 2 * gamma_bound<T>(3);
     V origin_x, origin_y, origin_z;
-    V inverse_x, inverse_y, inverse_z;  ///< 1 / direction, for the near planes
-    V far_x, far_y, far_z;              ///< the same times pad (tmin >= 0), for the far planes
-    V tmin, tfar;                       ///< tfar: padded_far(tmax) (tmin >= 0), else tmax
+    /// -1 / direction, for the near planes: (origin - plane) * (-1 / direction) is
+    /// (plane - origin) / direction exactly (negation rounds nothing), and the plane can then
+    /// be the memory operand of the subtraction.
+    V negated_inverse_x, negated_inverse_y, negated_inverse_z;
+    V negated_far_x, negated_far_y, negated_far_z;  ///< the same times pad (unless SignedExits), for the far planes
+    V tmin, tfar;  ///< tfar: padded_far(tmax), or tmax when SignedExits
     std::size_t near_x, near_y, near_z;  ///< byte offsets of the near planes (the far ones: see intersect)
     int octant;
-    /// tmin < 0: exits may be negative, and the pad cannot be folded into the reciprocal
-    /// (it would pull a negative exit towards the start); each exit is padded as BoxRay does.
-    bool signed_exits;
 
-    BVH_ALWAYS_INLINE explicit NodeRay(const Ray<T>& ray) : signed_exits(ray.tmin < 0) {
+    /// SignedExits: the ray's tmin is below zero, so exits may be negative and the pad cannot be
+    /// folded into the reciprocal (it would pull a negative exit towards the start); each exit
+    /// is padded as BoxRay does. A template parameter, not a member: a branch per node cost 3
+    /// instructions of about 40.
+    BVH_ALWAYS_INLINE explicit NodeRay(const Ray<T>& ray) {
         const Vec3<T> inverse = T(1) / ray.direction;
-        const Vec3<T> far = signed_exits ? inverse : inverse * pad;
+        const Vec3<T> far = SignedExits ? inverse : inverse * pad;
         origin_x = splat_as<T, W>(ray.origin.x), origin_y = splat_as<T, W>(ray.origin.y);
         origin_z = splat_as<T, W>(ray.origin.z);
-        inverse_x = splat_as<T, W>(inverse.x), inverse_y = splat_as<T, W>(inverse.y);
-        inverse_z = splat_as<T, W>(inverse.z);
-        far_x = splat_as<T, W>(far.x), far_y = splat_as<T, W>(far.y), far_z = splat_as<T, W>(far.z);
+        negated_inverse_x = splat_as<T, W>(-inverse.x), negated_inverse_y = splat_as<T, W>(-inverse.y);
+        negated_inverse_z = splat_as<T, W>(-inverse.z);
+        negated_far_x = splat_as<T, W>(-far.x), negated_far_y = splat_as<T, W>(-far.y);
+        negated_far_z = splat_as<T, W>(-far.z);
         tmin = splat_as<T, W>(ray.tmin);
         // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
         const bool nx = std::signbit(inverse.x), ny = std::signbit(inverse.y), nz = std::signbit(inverse.z);
@@ -51,26 +56,26 @@ struct NodeRay {
         set_tmax(ray.tmax);
     }
 
-    BVH_ALWAYS_INLINE void set_tmax(T tmax) { tfar = splat_as<T, W>(signed_exits ? tmax : BoxRay<T>::padded_far(tmax)); }
+    BVH_ALWAYS_INLINE void set_tmax(T tmax) { tfar = splat_as<T, W>(SignedExits ? tmax : BoxRay<T>::padded_far(tmax)); }
 
     /// Bit i set when the ray meets child i's box within [tmin, tmax] (exit padded by
     /// 1 + 2 gamma(3), Ize 2013); entry holds the entry distances. Unused lanes hold the
     /// empty box, whose entry is +inf.
     BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, V& entry) const {
         const char* base = reinterpret_cast<const char*>(&node);
-        const V enter_x = (load_at<T, W>(base, near_x) - origin_x) * inverse_x;
-        const V enter_y = (load_at<T, W>(base, near_y) - origin_y) * inverse_y;
-        const V enter_z = (load_at<T, W>(base, near_z) - origin_z) * inverse_z;
+        const V enter_x = (origin_x - load_at<T, W>(base, near_x)) * negated_inverse_x;
+        const V enter_y = (origin_y - load_at<T, W>(base, near_y)) * negated_inverse_y;
+        const V enter_z = (origin_z - load_at<T, W>(base, near_z)) * negated_inverse_z;
         // The far planes of an axis are the near ones' other half (lo <-> hi): one xor instead
         // of three more offsets held in registers.
         constexpr std::size_t other = W * sizeof(T);
-        const V exit_x = (load_at<T, W>(base, near_x ^ other) - origin_x) * far_x;
-        const V exit_y = (load_at<T, W>(base, near_y ^ other) - origin_y) * far_y;
-        const V exit_z = (load_at<T, W>(base, near_z ^ other) - origin_z) * far_z;
+        const V exit_x = (origin_x - load_at<T, W>(base, near_x ^ other)) * negated_far_x;
+        const V exit_y = (origin_y - load_at<T, W>(base, near_y ^ other)) * negated_far_y;
+        const V exit_z = (origin_z - load_at<T, W>(base, near_z ^ other)) * negated_far_z;
         // NaN-aware (0 * inf from an origin on a plane): the running bound is the second operand.
         entry = vmax(enter_z, vmax(enter_y, vmax(enter_x, tmin)));
         V exit = vmin(exit_z, vmin(exit_y, vmin(exit_x, tfar)));
-        if (signed_exits) exit = vmax(exit * splat_as<T, W>(pad), exit * splat_as<T, W>(2 - pad));
+        if constexpr (SignedExits) exit = vmax(exit * splat_as<T, W>(pad), exit * splat_as<T, W>(2 - pad));
         return bits(cmp_le(entry, exit));
     }
 };
@@ -340,9 +345,9 @@ BVH_ALWAYS_INLINE auto walk(const WideNode<T, W>* nodes, Test test, Leaf leaf, C
 // Ray queries on triangle packs.
 
 /// NodeRay as a walk test: cut-off at the padded tmax, like the box test itself.
-template <class T, int W>
+template <class T, int W, bool SignedExits>
 struct RayTest {
-    NodeRay<T, W> node_ray;
+    NodeRay<T, W, SignedExits> node_ray;
     T cut;
     BVH_ALWAYS_INLINE explicit RayTest(const Ray<T>& ray) : node_ray(ray), cut(BoxRay<T>::padded_far(ray.tmax)), tmax(ray.tmax) {}
     BVH_ALWAYS_INLINE unsigned intersect(const WideNode<T, W>& node, vec<T, W>& keys) const {
@@ -471,7 +476,9 @@ struct Set {
     static std::optional<Hit<T>> closest_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs,
                                              const Ray<T>& ray, Counters& counters) {
         if (!valid_ray(ray)) return std::nullopt;
-        return walk<Order::octant>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, false>(packs, ray), counters);
+        if (BVH_UNLIKELY(ray.tmin < 0))
+            return walk<Order::octant>(nodes, RayTest<T, W, true>(ray), PackLeaf<T, W, false>(packs, ray), counters);
+        return walk<Order::octant>(nodes, RayTest<T, W, false>(ray), PackLeaf<T, W, false>(packs, ray), counters);
     }
 
     /// Children in lane order: an occlusion ray stops at any hit, so sorting would buy little.
@@ -479,14 +486,19 @@ struct Set {
     static bool any_hit(const WideNode<T, W>* nodes, const TrianglePack<T>* packs, const Ray<T>& ray,
                         Counters& counters) {
         if (!valid_ray(ray)) return false;
-        return walk<Order::lanes>(nodes, RayTest<T, W>(ray), PackLeaf<T, W, true>(packs, ray), counters);
+        if (BVH_UNLIKELY(ray.tmin < 0))
+            return walk<Order::lanes>(nodes, RayTest<T, W, true>(ray), PackLeaf<T, W, true>(packs, ray), counters);
+        return walk<Order::lanes>(nodes, RayTest<T, W, false>(ray), PackLeaf<T, W, true>(packs, ray), counters);
     }
 
     /// The walk for a ray with any leaf callback: `leaf(first, count, tmax)` may lower tmax
     /// (the current one, in and out) to cut off farther boxes, and returns true to stop.
     template <Order order_by, class T, int W, class Leaf, class Counters>
     static void walk_ray(const WideNode<T, W>* nodes, const Ray<T>& ray, Leaf& leaf, Counters& counters) {
-        walk<order_by>(nodes, RayTest<T, W>(ray), LeafByReference<Leaf>{leaf}, counters);
+        if (ray.tmin < 0)
+            walk<order_by>(nodes, RayTest<T, W, true>(ray), LeafByReference<Leaf>{leaf}, counters);
+        else
+            walk<order_by>(nodes, RayTest<T, W, false>(ray), LeafByReference<Leaf>{leaf}, counters);
     }
 
     /// The walk for a region: every child whose box overlaps it, in lane order.
@@ -541,12 +553,14 @@ struct Set {
     /// prepares it, then tmax lowered to `tmax` as a hit would; entry distances into `entry`.
     template <class T, int W>
     static unsigned intersect_node(const Ray<T>& ray, T tmax, const WideNode<T, W>& node, T* entry) {
-        NodeRay<T, W> node_ray(ray);
-        if (tmax != ray.tmax) node_ray.set_tmax(tmax);
-        vec<T, W> keys;
-        const unsigned hits = node_ray.intersect(node, keys);
-        store(entry, keys);
-        return hits;
+        const auto test = [&](auto node_ray) {
+            if (tmax != ray.tmax) node_ray.set_tmax(tmax);
+            vec<T, W> keys;
+            const unsigned hits = node_ray.intersect(node, keys);
+            store(entry, keys);
+            return hits;
+        };
+        return ray.tmin < 0 ? test(NodeRay<T, W, true>(ray)) : test(NodeRay<T, W, false>(ray));
     }
 
     /// valid_ray on its own (for tests): is_valid(ray), computed as this set computes it.
