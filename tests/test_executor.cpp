@@ -3,6 +3,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <cstring>
 #include <stdexcept>
 #include <vector>
 
@@ -82,4 +83,53 @@ TEST_CASE("executors: an exception in a worker reaches the caller and the pool s
     });
     CHECK(calls == 2);
     CHECK(bad_workers == 0);
+}
+
+namespace {
+
+template <class T, int W>
+void check_parallel_collapse(const std::vector<bvh::BvhNode<T>>& binary) {
+    const auto collapsed = [&](bvh::Executor& executor, std::size_t min_parallel) {
+        bvh::detail::WideTree<T, W> wide;
+        bvh::detail::collapse(binary, wide, 1.0, 1.0, 4, executor, min_parallel,
+                              [&](std::uint32_t n) { return binary[n].index; });
+        return wide;
+    };
+    bvh::SequentialExecutor serial;
+    const auto reference = collapsed(serial, 1);
+    bvh::ThreadPool pool(3);
+    OneByOne user(5);
+    for (const std::size_t min_parallel : {std::size_t(2), std::size_t(64), std::size_t(1000)}) {
+        for (bvh::Executor* executor : {static_cast<bvh::Executor*>(&pool), static_cast<bvh::Executor*>(&user)}) {
+            const auto got = collapsed(*executor, min_parallel);
+            INFO(W << "-wide, min_parallel " << min_parallel << ", " << executor->size() << " workers");
+            REQUIRE(got.nodes.size() == reference.nodes.size());
+            CHECK(got.shapes == reference.shapes);
+            std::size_t differing = 0;
+            const auto same = [](const auto& x, const auto& y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+            for (std::size_t i = 0; i < got.nodes.size(); ++i) {
+                const auto &x = got.nodes[i], &y = reference.nodes[i];
+                differing += !(same(x.lo_x, y.lo_x) && same(x.hi_x, y.hi_x) && same(x.lo_y, y.lo_y) &&
+                               same(x.hi_y, y.hi_y) && same(x.lo_z, y.lo_z) && same(x.hi_z, y.hi_z) &&
+                               same(x.index, y.index) && same(x.meta, y.meta));
+            }
+            CHECK(differing == 0);
+        }
+    }
+}
+
+}  // namespace
+
+TEMPLATE_TEST_CASE("executors: the collapse into wide nodes is the same on any executor", "[executor][threads][wide]",
+                   float, double) {
+    using T = TestType;
+    // Skewed (a sphere's SAH tree) and bushy (a soup) trees, large enough for many subtree tasks.
+    for (const auto& triangles : {bvh_support::icosphere<T>(5, 1.5, {0.25, -0.5, 0.125}), bvh_support::random_soup<T>(20000, 5)}) {
+        bvh::BuildOptions options;
+        options.threads = 1;
+        const std::vector<bvh::BvhNode<T>> binary = bvh::Bvh<bvh::Triangle<T>>(triangles, options).nodes();
+        check_parallel_collapse<T, 2>(binary);
+        check_parallel_collapse<T, 4>(binary);
+        check_parallel_collapse<T, 8>(binary);
+    }
 }

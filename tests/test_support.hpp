@@ -269,6 +269,17 @@ bool same_tree(const Tree& a, const Tree& b) {
     }
     for (std::size_t i = 0; i < a.size(); ++i)
         if (a.original_index(i) != b.original_index(i)) return false;
+    // The traversal layout too: the binary view is the same for any grouping into wide nodes.
+    // Field by field: a node of doubles may have padding.
+    const auto &wide_a = a.traversal_nodes(), &wide_b = b.traversal_nodes();
+    if (wide_a.size() != wide_b.size()) return false;
+    const auto same = [](const auto& x, const auto& y) { return std::memcmp(&x, &y, sizeof x) == 0; };
+    for (std::size_t i = 0; i < wide_a.size(); ++i) {
+        const auto &x = wide_a[i], &y = wide_b[i];
+        if (!same(x.lo_x, y.lo_x) || !same(x.hi_x, y.hi_x) || !same(x.lo_y, y.lo_y) || !same(x.hi_y, y.hi_y) ||
+            !same(x.lo_z, y.lo_z) || !same(x.hi_z, y.hi_z) || !same(x.index, y.index) || !same(x.meta, y.meta))
+            return false;
+    }
     return true;
 }
 

@@ -27,7 +27,8 @@ struct BuildOptions {
     double traversal_cost = 2.0;
     /// SAH cost of testing one primitive.
     double intersection_cost = 1.0;
-    /// Subtrees smaller than this are built on the thread that reached them.
+    /// Subtrees smaller than this are built on the thread that reached them (and trees of
+    /// fewer binary nodes are collapsed into the traversal layout on one thread).
     std::size_t parallel_threshold = 4096;
     /// Depth no leaf exceeds. Near it the builder switches to median splits, which
     /// halve the count, so pathological inputs (e.g. exponentially spaced triangles under

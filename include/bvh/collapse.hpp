@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -17,9 +18,11 @@
 #include <vector>
 
 #include "bvh/aabb.hpp"
+#include "bvh/executor.hpp"
 #include "bvh/frame.hpp"
 #include "bvh/huge_pages.hpp"
 #include "bvh/node.hpp"
+#include "bvh/parallel.hpp"
 #include "bvh/platform.hpp"
 #include "bvh/wide_node.hpp"
 
@@ -47,41 +50,47 @@ class SahGrouping {
     using Costs = std::array<float, lanes>;
 
 public:
-    SahGrouping(const std::vector<BvhNode<T>>& binary, double node_cost, double leaf_cost, std::size_t leaf_block)
-        : binary_(binary), cost_(binary.size()), choice_(binary.size()), own_split_(binary.size()) {
+    /// With more than one worker and at least `min_parallel` binary nodes, subtrees below the
+    /// root are costed in parallel (the same values: each node's costs depend on its children's
+    /// only).
+    SahGrouping(const std::vector<BvhNode<T>>& binary, double node_cost, double leaf_cost, std::size_t leaf_block,
+                Executor& executor, std::size_t min_parallel)
+        : binary_(binary), cost_(binary.size()), choice_(binary.size()), own_split_(binary.size()),
+          node_cost_(node_cost), leaf_cost_(leaf_cost), leaf_block_(leaf_block) {
         // Areas relative to the root's extent: scale-free, never overflowing (normalised_half_area).
         const Vec3<T> e = binary[0].bounds.extent();
-        const T unit = std::max({e.x, e.y, e.z, std::numeric_limits<T>::min()});
-        // Children come after their parent (depth first, children adjacent): visit backwards.
-        for (std::size_t n = binary.size(); n-- > 0;) {
-            const BvhNode<T>& node = binary[n];
-            const double area = double(normalised_half_area(node.bounds, unit));
-            Costs& c = cost_[n];
-            if (node.is_leaf()) {
-                c.fill(float(leaf_cost * area * double((node.count + leaf_block - 1) / leaf_block)));
-                continue;
-            }
-            const Costs& left = cost_[node.index];
-            const Costs& right = cost_[node.index + 1];
-            Costs spread{};  // spread[j - 1]: both children within j slots, j >= 2
-            std::array<std::uint8_t, lanes> split{};
-            for (std::size_t j = 2; j <= lanes; ++j) {
-                float best = std::numeric_limits<float>::infinity();
-                for (std::size_t k = 1; k < j; ++k) {
-                    const float v = left[k - 1] + right[j - k - 1];
-                    if (v < best) best = v, split[j - 1] = std::uint8_t(k);
-                }
-                spread[j - 1] = best;
-            }
-            c[0] = float(node_cost * area) + spread[lanes - 1];  // a wide node of its own
-            choice_[n][0] = 0;
-            for (std::size_t i = 2; i <= lanes; ++i) {
-                const bool spread_wins = spread[i - 1] < c[i - 2];
-                c[i - 1] = spread_wins ? spread[i - 1] : c[i - 2];
-                choice_[n][i - 1] = spread_wins ? split[i - 1] : 0;
-            }
-            own_split_[n] = split[lanes - 1];
+        unit_ = std::max({e.x, e.y, e.z, std::numeric_limits<T>::min()});
+        if (executor.size() == 1 || binary.size() < std::max<std::size_t>(min_parallel, 2)) {
+            // Children come after their parent (depth first, children adjacent): visit backwards.
+            for (std::size_t n = binary.size(); n-- > 0;) cost(n);
+            return;
         }
+        // The descendants of a node are one contiguous range (its two children, then the left
+        // subtree, then the right), so the largest subtrees are split until there are a few per
+        // worker; each is a task, and the nodes split are costed after them, children first.
+        std::vector<std::uint32_t> tasks{0}, split;
+        const std::size_t wanted = 8 * executor.size();
+        while (tasks.size() < wanted) {
+            const auto largest = std::max_element(tasks.begin(), tasks.end(), [&](std::uint32_t a, std::uint32_t b) {
+                return subtree_size(a) < subtree_size(b);
+            });
+            if (subtree_size(*largest) < min_parallel / 4) break;
+            const std::uint32_t n = *largest;
+            split.push_back(n);
+            *largest = binary[n].index;
+            tasks.push_back(binary[n].index + 1);
+        }
+        std::sort(tasks.begin(), tasks.end(), [&](std::uint32_t a, std::uint32_t b) { return subtree_size(a) > subtree_size(b); });
+        std::atomic<std::size_t> next{0};
+        executor.run([&](std::size_t) {
+            for (std::size_t t; (t = next.fetch_add(1, std::memory_order_relaxed)) < tasks.size();) {
+                const std::uint32_t root = tasks[t];
+                if (!binary[root].is_leaf())
+                    for (std::size_t n = last_descendant(root) + 1; n-- > binary[root].index;) cost(n);
+                cost(root);
+            }
+        });
+        for (std::size_t i = split.size(); i-- > 0;) cost(split[i]);
     }
 
     /// The treelet of the wide node that inner binary node n becomes.
@@ -95,6 +104,51 @@ public:
     }
 
 private:
+    /// Fills cost_[n] and choice_[n] from the costs of n's children.
+    void cost(std::size_t n) {
+        const BvhNode<T>& node = binary_[n];
+        const double area = double(normalised_half_area(node.bounds, unit_));
+        Costs& c = cost_[n];
+        if (node.is_leaf()) {
+            c.fill(float(leaf_cost_ * area * double((node.count + leaf_block_ - 1) / leaf_block_)));
+            return;
+        }
+        const Costs& left = cost_[node.index];
+        const Costs& right = cost_[node.index + 1];
+        Costs spread{};  // spread[j - 1]: both children within j slots, j >= 2
+        std::array<std::uint8_t, lanes> split{};
+        for (std::size_t j = 2; j <= lanes; ++j) {
+            float best = std::numeric_limits<float>::infinity();
+            for (std::size_t k = 1; k < j; ++k) {
+                const float v = left[k - 1] + right[j - k - 1];
+                if (v < best) best = v, split[j - 1] = std::uint8_t(k);
+            }
+            spread[j - 1] = best;
+        }
+        c[0] = float(node_cost_ * area) + spread[lanes - 1];  // a wide node of its own
+        choice_[n][0] = 0;
+        for (std::size_t i = 2; i <= lanes; ++i) {
+            const bool spread_wins = spread[i - 1] < c[i - 2];
+            c[i - 1] = spread_wins ? spread[i - 1] : c[i - 2];
+            choice_[n][i - 1] = spread_wins ? split[i - 1] : 0;
+        }
+        own_split_[n] = split[lanes - 1];
+    }
+
+    /// The last of the descendants of inner node n: in the right subtree if that has any,
+    /// else in the left one, else n's right child.
+    std::size_t last_descendant(std::uint32_t n) const {
+        for (;;) {
+            const std::uint32_t left = binary_[n].index;
+            if (!binary_[left + 1].is_leaf()) n = left + 1;
+            else if (!binary_[left].is_leaf()) n = left;
+            else return left + 1;
+        }
+    }
+    std::size_t subtree_size(std::uint32_t n) const {
+        return binary_[n].is_leaf() ? 1 : last_descendant(n) - binary_[n].index + 2;
+    }
+
     static void add_bit(Treelet<W>& t, int bit) { t.shape |= std::uint16_t(bit << t.shape_bits++); }
 
     void expand(std::uint32_t n, std::size_t slots, Treelet<W>& t) const {
@@ -115,6 +169,9 @@ private:
     /// For i >= 2 slots: 0 when i - 1 are as good, else the slots given to the left child.
     std::vector<std::array<std::uint8_t, lanes>> choice_;
     std::vector<std::uint8_t> own_split_;  ///< slots of the left child when n is a wide node of its own
+    double node_cost_, leaf_cost_;
+    std::size_t leaf_block_;
+    T unit_ = 1;
 };
 
 /// Calls f(std::integral_constant<int, i>{}) for each i in I..., unrolled by construction: g++
@@ -228,9 +285,11 @@ struct WideTree {
 /// Converts the binary tree `binary` (root first, children adjacent, as the builder makes it)
 /// into `out`. A leaf child gets index `leaf_index(binary node index)` and its primitive
 /// count (<= 255). `node_cost` and `leaf_cost` weigh a wide node test against a leaf block's.
+/// The costing and the octant orders run on `executor` for trees of at least `min_parallel`
+/// binary nodes; the result is the same on any executor.
 template <class T, int W, class LeafIndex>
 void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double node_cost, double leaf_cost,
-              std::size_t leaf_block, LeafIndex&& leaf_index) {
+              std::size_t leaf_block, Executor& executor, std::size_t min_parallel, LeafIndex&& leaf_index) {
     out.clear();
     if (binary.empty()) return;
     if (binary[0].is_leaf()) {  // a tree of one leaf: the root node has one child
@@ -244,7 +303,7 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
         out.shapes.push_back(0);  // the root itself is the only child
         return;
     }
-    const SahGrouping<T, W> grouping(binary, node_cost, leaf_cost, leaf_block);
+    const SahGrouping<T, W> grouping(binary, node_cost, leaf_cost, leaf_block, executor, min_parallel);
     // Built in a growing vector, then copied to an exact allocation: one copy of ~4 bytes per
     // triangle costs less than working out the count first (a second pass over the treelets).
     std::vector<WideNode<T, W>> nodes;
@@ -276,13 +335,16 @@ void collapse(const std::vector<BvhNode<T>>& binary, WideTree<T, W>& out, double
                 out.shapes.emplace_back();
             }
         }
-        set_octant_orders(node);
         nodes[p.wide] = node;
         out.shapes[p.wide] = t.shape;
         for (std::size_t i = inner_count; i-- > 0;) stack.push_back(inner[i]);
     }
     reserve_huge(out.nodes, nodes.size(), true);
     out.nodes.assign(nodes.begin(), nodes.end());
+    // Each node's orders depend on its own boxes only: a pass of its own, in parallel.
+    for_each_chunk(executor, out.nodes.size(), std::max<std::size_t>(min_parallel / (2 * W), 1), [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) set_octant_orders(out.nodes[i]);
+    });
 }
 
 /// The binary tree that `tree` was collapsed from, node for node in the builder's order (root

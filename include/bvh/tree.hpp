@@ -694,11 +694,11 @@ private:
             storage.build(primitives, refs, binary, executor, frame, first_pack);
             if constexpr (std::is_same_v<Source, std::vector<Primitive>>)
                 std::vector<Primitive>().swap(primitives);  // the packs are the only copy
-            detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
-                             [&](std::uint32_t n) { return first_pack[n]; });
+            detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block, executor,
+                             options_.parallel_threshold, [&](std::uint32_t n) { return first_pack[n]; });
         } else {
-            detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block,
-                             [&](std::uint32_t n) { return binary[n].index; });
+            detail::collapse(binary, wide, node_test_cost, leaf_test_cost, leaf_block, executor,
+                             options_.parallel_threshold, [&](std::uint32_t n) { return binary[n].index; });
             storage.build(primitives, refs, executor);
             if constexpr (has_prepare_v<Primitive>) storage.prepare(executor);
         }
