@@ -84,7 +84,8 @@ std::optional<Tree> timed_builds(benchmark::State& state, const std::vector<Prim
 
 /// Counts rays that hit: keeps the queries from being optimised away.
 template <class Tree, class Scalar>
-std::size_t trace_rays(const Tree& tree, const std::vector<bvh::Ray<Scalar>>& rays, bool any, unsigned threads) {
+std::size_t trace_rays(const Tree& tree, const std::vector<bvh::Ray<Scalar>>& rays, bool any, unsigned threads,
+                       std::size_t copies = 1) {
     return parallel_sum(rays.size(), threads, [&](std::size_t begin, std::size_t end) {
         std::size_t hits = 0;
         if (any) {
@@ -93,7 +94,7 @@ std::size_t trace_rays(const Tree& tree, const std::vector<bvh::Ray<Scalar>>& ra
             for (std::size_t i = begin; i < end; ++i) hits += tree.closest_hit(rays[i]).has_value();
         }
         return hits;
-    });
+    }, copies);
 }
 
 /// Error counters shared by our trees and Embree: `closest(i)` answers error ray i,
@@ -193,8 +194,9 @@ void register_config(const std::string& scene_name, const std::string& impl, con
             const Tree& tree = tree_of(s);
             const auto& rays = rays_of<T>(s, query.rays);
             const Work& work = cached_work(key + "/" + query.name(), [&] { return count_work(tree, rays, query.any); });
-            for (auto _ : state) benchmark::DoNotOptimize(trace_rays(tree, rays, query.any, threads));
-            report_throughput<Tree, T>(state, rays.size(), work);
+            const std::size_t copies = trace_copies(rays.size());
+            for (auto _ : state) benchmark::DoNotOptimize(trace_rays(tree, rays, query.any, threads, copies));
+            report_throughput<Tree, T>(state, rays.size() * copies, work);
         };
     };
     const unsigned all = options().threads;

@@ -101,6 +101,7 @@ void register_embree(const std::string& scene_name, const std::string& quality_n
             Scene& s = scene(scene_name);
             const EmbreeScene& embree = cached_embree(key, s, quality);
             const auto& rays = s.rays[int(query.rays)];
+            const std::size_t copies = trace_copies(rays.size());
             for (auto _ : state) {
                 benchmark::DoNotOptimize(parallel_sum(rays.size(), threads, [&](std::size_t begin, std::size_t end) {
                     std::size_t hits = 0;
@@ -110,9 +111,9 @@ void register_embree(const std::string& scene_name, const std::string& quality_n
                         for (std::size_t i = begin; i < end; ++i) hits += embree.closest_hit(rays[i]).has_value();
                     }
                     return hits;
-                }));
+                }, copies));
             }
-            state.counters["Mrays/s"] = benchmark::Counter(double(rays.size()) * double(state.iterations()) / 1e6,
+            state.counters["Mrays/s"] = benchmark::Counter(double(rays.size() * copies) * double(state.iterations()) / 1e6,
                                                            benchmark::Counter::kIsRate);
         };
     };

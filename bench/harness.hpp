@@ -122,19 +122,27 @@ const Work& cached_work(const std::string& key, Compute&& compute) {
     return found->second;
 }
 
-/// Calls f(begin, end) over [0, n) in blocks of 256 handed out in order from a shared
-/// counter to `threads` threads (the calling thread is one), and returns the sum of the
-/// results. Rays are not equally costly (the sky rows of an image are cheap): fixed halves
-/// left one thread idle and understated two-thread scaling (bunny primary: 1.15x).
+/// Calls f(begin, end) over [0, n), `copies` times over, in blocks of 256 handed out in order
+/// from a shared counter to `threads` threads (the calling thread is one), and returns the
+/// sum of the results. Rays are not equally costly (the sky rows of an image are cheap):
+/// fixed halves left one thread idle and understated two-thread scaling (bunny primary: 1.15x).
 template <class F>
-std::size_t parallel_sum(std::size_t n, unsigned threads, F&& f) {
-    if (threads <= 1 || n < 2 * std::size_t(threads)) return f(std::size_t(0), n);
+std::size_t parallel_sum(std::size_t n, unsigned threads, F&& f, std::size_t copies = 1) {
+    if (threads <= 1 || n < 2 * std::size_t(threads)) {
+        std::size_t sum = 0;
+        for (std::size_t c = 0; c < copies; ++c) sum += f(std::size_t(0), n);
+        return sum;
+    }
     constexpr std::size_t block = 256;
+    const std::size_t blocks_per_copy = (n + block - 1) / block, blocks = blocks_per_copy * copies;
     std::atomic<std::size_t> next{0};
     std::vector<std::size_t> results(threads, 0);
     const auto work = [&](unsigned k) {
         std::size_t sum = 0;
-        for (std::size_t begin; (begin = next.fetch_add(block)) < n;) sum += f(begin, std::min(n, begin + block));
+        for (std::size_t b; (b = next.fetch_add(1)) < blocks;) {
+            const std::size_t begin = b % blocks_per_copy * block;
+            sum += f(begin, std::min(n, begin + block));
+        }
         results[k] = sum;
     };
     std::vector<std::thread> workers;
@@ -145,6 +153,13 @@ std::size_t parallel_sum(std::size_t n, unsigned threads, F&& f) {
     std::size_t sum = 0;
     for (const std::size_t r : results) sum += r;
     return sum;
+}
+
+/// Passes over a ray set per timed trace: at least 65,536 rays, so that starting and joining
+/// the threads (tens of microseconds) stays small beside the work, as in a renderer's frame.
+/// With one start per pass, two threads traced the bunny's 3,598 shadow rays at 1.7x one.
+inline std::size_t trace_copies(std::size_t rays) {
+    return std::max<std::size_t>(1, ((std::size_t(1) << 16) + rays - 1) / std::max<std::size_t>(rays, 1));
 }
 
 }  // namespace bench
