@@ -558,7 +558,11 @@ private:
 
     template <class Source>
     void build_on(Source& primitives, const SplitPolicy& policy, Isa isa, Executor& executor) {
-        detail::HugePageVector<PrimitiveRef<Scalar>> refs(primitives.size());
+        detail::HugePageVector<PrimitiveRef<Scalar>> refs;
+        // Faulted in with one call: with threads, glibc often hands the last build's buffers
+        // back to the kernel, and this one would then fault page by page.
+        detail::reserve_huge(refs, primitives.size(), true);
+        refs.resize(primitives.size());
         const Aabb<Scalar> scene = checked_bounds(primitives, executor, [&](std::size_t i, const Aabb<Scalar>& box, const Vec3<Scalar>& centroid) {
             refs[i] = {box, centroid, std::uint32_t(i)};
         });
