@@ -206,8 +206,10 @@ template <Order order_by, class T, int W>
 BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, const vec<T, W>& keys, int octant_shift,
                                      WalkStack<T, W>& stack, int& size, std::uint32_t& index, std::uint32_t& meta) {
 #if BVH_KERNEL_LEVEL >= BVH_LEVEL_AVX2
-    if constexpr (std::is_same_v<T, float> && W == 8 && order_by != Order::keys) {
-        // All eight lanes are stored at once in push order; only the hit ones count.
+    if constexpr (W == 8 && order_by != Order::keys) {
+        // All eight lanes are stored at once in push order; only the hit ones count. (The
+        // lane-by-lane loop below branches on each lane's hit bit: for double trees, whose keys
+        // took it, 5 of 14 mispredictions per incoherent ray, callgrind.)
         const __m256i meta_lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(node.meta));
         const __m256i shifts = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
         const __m256i seven = _mm256_set1_epi32(7);
@@ -231,7 +233,18 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
         const int top = size;
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.index + top), _mm256_permutevar8x32_epi32(index_lanes, order));
         _mm256_storeu_si256(reinterpret_cast<__m256i*>(stack.meta + top), _mm256_permutevar8x32_epi32(meta_lanes, order));
-        _mm256_storeu_ps(stack.key + top, _mm256_permutevar8x32_ps(keys.v, order));
+        if constexpr (std::is_same_v<T, float>) {
+            _mm256_storeu_ps(stack.key + top, _mm256_permutevar8x32_ps(keys.v, order));
+        } else {  // eight doubles in two registers: gathered by the same order
+            alignas(32) double key[8];
+            store(key, keys);
+            // The masked form, with every lane on: g++ 12 warns that the plain one's source
+            // register may be used uninitialised.
+            const __m256d zero = _mm256_setzero_pd(), all = _mm256_castsi256_pd(_mm256_set1_epi64x(-1));
+            _mm256_storeu_pd(stack.key + top, _mm256_mask_i32gather_pd(zero, key, _mm256_castsi256_si128(order), all, 8));
+            _mm256_storeu_pd(stack.key + top + 4,
+                             _mm256_mask_i32gather_pd(zero, key, _mm256_extracti128_si256(order, 1), all, 8));
+        }
         size = top + popcount(hits) - 1;
         index = node.index[first_lane];
         meta = node.meta[first_lane];
