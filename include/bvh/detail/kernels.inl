@@ -257,11 +257,17 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
     int n = 0;
     for (int position = 0; position < W; ++position) {
         const int lane = order_by == Order::octant ? int(node.meta[position] >> octant_shift) & (W - 1) : position;
-        if (!(hits >> lane & 1u)) continue;
-        int at = n++;
-        if constexpr (order_by == Order::keys)
+        if constexpr (order_by == Order::keys) {
+            if (!(hits >> lane & 1u)) continue;
+            int at = n++;
             for (; at > 0 && key[lanes[at - 1]] > key[lane]; --at) lanes[at] = lanes[at - 1];
-        lanes[at] = lane;
+            lanes[at] = lane;
+        } else {
+            // Written always, kept when hit: whether a lane is hit is a coin toss, and a branch
+            // on it mispredicted about once per push (double trees on AVX2 took this loop).
+            lanes[n] = lane;
+            n += int(hits >> lane & 1u);
+        }
     }
     int top = size;
     for (int i = n - 1; i >= 0; --i) {
