@@ -199,9 +199,8 @@ private:
         busy_ = 0;
         arenas_.resize(threads);
         // Reserved here, not by the workers: a buffer a worker allocates comes from its own
-        // malloc arena, which glibc hands back to the kernel when it is freed, and the next
-        // build then faults the memory in again (bunny, 2 threads: 1,150 more page faults per
-        // build than with one, 6 % of its time).
+        // malloc arena, which glibc often hands back to the kernel when it is freed, and the
+        // next build then faults the memory in again, page by page.
         for (HugePageVector<Node>& arena : arenas_) arena.reserve(expected_nodes(n));
 #if BVH_EXCEPTIONS
         std::vector<std::exception_ptr> failures(threads);

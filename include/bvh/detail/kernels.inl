@@ -207,9 +207,7 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
                                      WalkStack<T, W>& stack, int& size, std::uint32_t& index, std::uint32_t& meta) {
 #if BVH_KERNEL_LEVEL >= BVH_LEVEL_AVX2
     if constexpr (W == 8 && order_by != Order::keys) {
-        // All eight lanes are stored at once in push order; only the hit ones count. (The
-        // lane-by-lane loop below branches on each lane's hit bit: for double trees, whose keys
-        // took it, 5 of 14 mispredictions per incoherent ray, callgrind.)
+        // All eight lanes are stored at once in push order; only the hit ones count.
         const __m256i meta_lanes = _mm256_load_si256(reinterpret_cast<const __m256i*>(node.meta));
         const __m256i shifts = _mm256_setr_epi32(0, 3, 6, 9, 12, 15, 18, 21);
         const __m256i seven = _mm256_set1_epi32(7);
@@ -264,7 +262,7 @@ BVH_ALWAYS_INLINE void push_children(const WideNode<T, W>& node, unsigned hits, 
             lanes[at] = lane;
         } else {
             // Written always, kept when hit: whether a lane is hit is a coin toss, and a branch
-            // on it mispredicted about once per push (double trees on AVX2 took this loop).
+            // on it mispredicted about once per push.
             lanes[n] = lane;
             n += int(hits >> lane & 1u);
         }
