@@ -43,14 +43,19 @@ struct WatertightRay {
         if (rescale) scale = scale_for(ray.direction);
         const Vec3<T> d = ray.direction * scale;
         const T ax = std::abs(d.x), ay = std::abs(d.y), az = std::abs(d.z);
-        kz = ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2);
-        // Selects, not glm's operator[] (a switch): the axis of an incoherent ray is a coin toss.
-        const int next = kz == 2 ? 0 : kz + 1, after = next == 2 ? 0 : next + 1;
-        // Swapping keeps the winding, hence the sign convention of the edge functions.
+        // Integer arithmetic on the compares, not branches: g++ branches on nested float ?:, and
+        // the axis and sign of an incoherent ray are coin tosses (callgrind, bunny: 0.8 of 8.8
+        // mispredicted branches per incoherent ray were these).
+        const int x_first = int(ax >= ay), x_largest = x_first & int(ax >= az);
+        const int y_largest = (x_first ^ 1) & int(ay >= az);
+        kz = 2 - 2 * x_largest - y_largest;  // ax >= ay ? (ax >= az ? 0 : 2) : (ay >= az ? 1 : 2)
+        const int next = (kz + 1) & -int(kz != 2), after = 3 - kz - next;
+        // Swapping keeps the winding, hence the sign convention of the edge functions. The
+        // largest component is not zero (a valid direction), so its sign bit is dz < 0.
         const T dz = component(d, kz);
-        const bool swap = dz < 0;
-        kx = swap ? after : next;
-        ky = swap ? next : after;
+        const int swap = -int(std::signbit(dz));
+        kx = next ^ ((next ^ after) & swap);
+        ky = after ^ ((next ^ after) & swap);
         shear_x = component(d, kx) / dz;
         shear_y = component(d, ky) / dz;
         shear_z = T(1) / dz;
