@@ -20,6 +20,46 @@ BVH_ALWAYS_INLINE V opaque_vector(V x) {
 // ---------------------------------------------------------------------------------------
 // Ray against the W boxes of a wide node: the slab test of ray_box.hpp lane by lane.
 
+/// The direction's octant: bit a set when the direction is negative along axis a, by its sign
+/// bit (a direction of -0 has the reciprocal -inf and counts as negative). Under SSE from
+/// movemasks of the loads valid_ray makes (three sign tests and their offsets were about 30
+/// instructions per ray). Loads that straddle those 16-byte halves would wait for the
+/// caller's stores of the ray: a load across two stores is not forwarded (root misses 2.4x
+/// slower).
+template <class T>
+BVH_ALWAYS_INLINE int direction_octant(const Ray<T>& ray) {
+#if BVH_KERNEL_LEVEL >= BVH_LEVEL_SSE2
+    if constexpr (std::is_same_v<T, float> && sizeof(Ray<float>) == 8 * sizeof(float)) {
+        float f[8];
+        std::memcpy(f, &ray, sizeof f);
+        const int a = _mm_movemask_ps(_mm_loadu_ps(f)), b = _mm_movemask_ps(_mm_loadu_ps(f + 4));  // ox oy oz dx | dy dz tmin tmax
+        return a >> 3 | (b & 3) << 1;
+    } else if constexpr (std::is_same_v<T, double> && sizeof(Ray<double>) == 8 * sizeof(double)) {
+        double f[8];
+        std::memcpy(f, &ray, sizeof f);
+        const int b = _mm_movemask_pd(_mm_loadu_pd(f + 2)), c = _mm_movemask_pd(_mm_loadu_pd(f + 4));  // oz dx | dy dz
+        return b >> 1 | c << 1;
+    } else
+#endif
+    {
+        return int(std::signbit(ray.direction.x)) | int(std::signbit(ray.direction.y)) << 1 |
+               int(std::signbit(ray.direction.z)) << 2;
+    }
+}
+
+/// Byte offsets of the near planes of each axis for each octant (the far ones: see intersect).
+template <class T, int W>
+struct NearPlaneOffsets {
+    std::size_t offset[8][3];
+    constexpr NearPlaneOffsets() : offset{} {
+        for (int octant = 0; octant < 8; ++octant)
+            for (int axis = 0; axis < 3; ++axis)
+                offset[octant][axis] = WideNode<T, W>::plane_offset(axis, (octant >> axis & 1) != 0);
+    }
+};
+template <class T, int W>
+inline constexpr NearPlaneOffsets<T, W> near_plane_offsets{};
+
 template <class T, int W, bool SignedExits>
 struct NodeRay {
     using V = vec<T, W>;
@@ -48,11 +88,9 @@ struct NodeRay {
         negated_far_x = splat_as<T, W>(-far.x), negated_far_y = splat_as<T, W>(-far.y);
         negated_far_z = splat_as<T, W>(-far.z);
         tmin = splat_as<T, W>(ray.tmin);
-        // signbit, not < 0: a direction of -0 gives -inf and must be treated as negative.
-        const bool nx = std::signbit(inverse.x), ny = std::signbit(inverse.y), nz = std::signbit(inverse.z);
-        using Node = WideNode<T, W>;
-        near_x = Node::plane_offset(0, nx), near_y = Node::plane_offset(1, ny), near_z = Node::plane_offset(2, nz);
-        octant = int(nx) | int(ny) << 1 | int(nz) << 2;
+        octant = direction_octant(ray);
+        const std::size_t* near = near_plane_offsets<T, W>.offset[octant];
+        near_x = near[0], near_y = near[1], near_z = near[2];
         set_tmax(ray.tmax);
     }
 
