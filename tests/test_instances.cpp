@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <deque>
 #include <limits>
 #include <optional>
@@ -447,4 +448,40 @@ TEMPLATE_TEST_CASE("instances: one bottom tree shared by many instances; the top
     CHECK(per_instance[2] < 1.25 * per_instance[0]);
     CHECK(per_instance[0] < 1.25 * per_instance[2]);
     CHECK(per_instance[2] < 4 * sizeof(bvh::Instance<Tree<T>>));
+}
+
+TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whichever instructions compute it",
+                   "[instances]", float, double) {
+    using T = TestType;
+    const Tree<T> tree(bvh_support::icosphere<T>(1, 1.0));
+    bvh_support::Random random(31);
+    std::size_t rays = 0, different = 0;
+    for (int i = 0; i < 200; ++i) {
+        const double spread = i % 4 == 0 ? 0.0 : i % 4 == 1 ? 10.0 : i % 4 == 2 ? 1e6 : 1e-3;
+        const double scale = std::pow(10.0, random.uniform(-3, 3));
+        bvh::Instance<Tree<T>> instance{&tree, random_placement<T>(random, spread, scale, 2 * scale, i % 5 == 0).transform,
+                                        std::uint32_t(i)};
+        instance.prepare();
+        for (int k = 0; k < 50; ++k) {
+            bvh::Ray<T> ray;
+            for (int a = 0; a < 3; ++a) {
+                ray.origin[a] = T(random.uniform(-2, 2) * (spread + 1));
+                // Some axis-parallel rays: zero components, as renderers' shadow and probe rays have.
+                ray.direction[a] = k % 7 == a ? T(0) : T(random.uniform(-1, 1));
+            }
+            ray.tmin = k % 3 == 0 ? T(0) : T(random.uniform(0, 1));
+            ray.tmax = k % 2 == 0 ? std::numeric_limits<T>::infinity() : T(random.uniform(1, 100));
+            const bvh::Ray<T> fast = instance.to_object(ray), reference = instance.to_object_scalar(ray);
+            const T got[8] = {fast.origin.x,    fast.origin.y,    fast.origin.z, fast.direction.x,
+                              fast.direction.y, fast.direction.z, fast.tmin,     fast.tmax};
+            const T want[8] = {reference.origin.x,    reference.origin.y,    reference.origin.z, reference.direction.x,
+                               reference.direction.y, reference.direction.z, reference.tmin,     reference.tmax};
+            ++rays;
+            different += std::memcmp(got, want, sizeof got) != 0;
+            CHECK(reference.tmin == ray.tmin);
+            CHECK(reference.tmax == ray.tmax);
+        }
+    }
+    INFO(rays << " rays, " << different << " object rays differ from the one-lane reference");
+    CHECK(different == 0);
 }

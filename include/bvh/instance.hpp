@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <stdexcept>
@@ -21,9 +22,16 @@
 #include "bvh/aabb.hpp"
 #include "bvh/error.hpp"
 #include "bvh/hit.hpp"
+#include "bvh/platform.hpp"
 #include "bvh/primitive.hpp"
 #include "bvh/ray.hpp"
 #include "bvh/vec3.hpp"
+
+#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+#include <immintrin.h>
+#elif BVH_BASELINE_LEVEL == BVH_LEVEL_SSE2
+#include <emmintrin.h>
+#endif
 
 namespace bvh {
 
@@ -187,18 +195,133 @@ struct Instance {
     /// the point at parameter t is the same point on both rays and t, tmin and tmax carry over
     /// unchanged. o - b is taken first (exact in double for float input), so that a far
     /// instance seen from nearby keeps the precision of the distance, not of the coordinates.
+    /// Each product is rounded on its own (opaque) and the sums run left to right, so every
+    /// build computes the same object ray, with or without vector instructions.
     Ray<Scalar> to_object(const Ray<Scalar>& ray) const {
+#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+        return to_object_avx(ray);
+#elif BVH_BASELINE_LEVEL == BVH_LEVEL_SSE2
+        return to_object_sse2(ray);
+#else
+        return to_object_scalar(ray);
+#endif
+    }
+    /// to_object one lane at a time: the reference the vector versions match bit for bit.
+    Ray<Scalar> to_object_scalar(const Ray<Scalar>& ray) const {
         using M = typename decltype(inverse)::value_type;
         const M o[3] = {M(ray.origin.x) - M(transform[3][0]), M(ray.origin.y) - M(transform[3][1]),
                         M(ray.origin.z) - M(transform[3][2])};
         const M d[3] = {M(ray.direction.x), M(ray.direction.y), M(ray.direction.z)};
         Ray<Scalar> object{{}, {}, ray.tmin, ray.tmax};
         for (int r = 0; r < 3; ++r) {
-            object.origin[r] = Scalar(inverse[0][r] * o[0] + inverse[1][r] * o[1] + inverse[2][r] * o[2]);
-            object.direction[r] = Scalar(inverse[0][r] * d[0] + inverse[1][r] * d[1] + inverse[2][r] * d[2]);
+            object.origin[r] =
+                Scalar(opaque(inverse[0][r] * o[0]) + opaque(inverse[1][r] * o[1]) + opaque(inverse[2][r] * o[2]));
+            object.direction[r] =
+                Scalar(opaque(inverse[0][r] * d[0]) + opaque(inverse[1][r] * d[1]) + opaque(inverse[2][r] * d[2]));
         }
         return object;
     }
+
+#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+private:
+    /// to_object with the rows of the inverse as the lanes of one register: origin and direction
+    /// each take three broadcasts, three products and two sums. Lane 3 carries junk that no store
+    /// keeps; the last column is loaded masked, so nothing past `inverse` is read.
+    Ray<Scalar> to_object_avx(const Ray<Scalar>& ray) const {
+        const __m256d c0 = _mm256_loadu_pd(&inverse[0][0]), c1 = _mm256_loadu_pd(&inverse[1][0]);
+        const __m256d c2 = _mm256_maskload_pd(&inverse[2][0], _mm256_set_epi64x(0, -1, -1, -1));
+        const auto times = [&](__m256d v) {
+            const __m256d p0 = opaque(_mm256_mul_pd(c0, _mm256_permute4x64_pd(v, 0x00)));
+            const __m256d p1 = opaque(_mm256_mul_pd(c1, _mm256_permute4x64_pd(v, 0x55)));
+            const __m256d p2 = opaque(_mm256_mul_pd(c2, _mm256_permute4x64_pd(v, 0xaa)));
+            return _mm256_add_pd(_mm256_add_pd(p0, p1), p2);
+        };
+        Ray<Scalar> object;
+        if constexpr (std::is_same_v<Scalar, float>) {
+            static_assert(sizeof(Ray<float>) == 32, "Ray<float> is origin, direction, tmin, tmax");
+            __m256 in;  // origin xyz, direction xyz, tmin, tmax
+            std::memcpy(&in, &ray, sizeof in);
+            __m128 translation, direction;
+            std::memcpy(&translation, &transform[3][0], sizeof translation);
+            std::memcpy(&direction, reinterpret_cast<const char*>(&ray) + sizeof(Vec3<Scalar>), sizeof direction);
+            const __m256d o = _mm256_sub_pd(_mm256_cvtps_pd(_mm256_castps256_ps128(in)), _mm256_cvtps_pd(translation));
+            const __m128 object_origin = _mm256_cvtpd_ps(times(o));
+            const __m128 object_direction = _mm256_cvtpd_ps(times(_mm256_cvtps_pd(direction)));
+            const __m256 both = _mm256_insertf128_ps(_mm256_castps128_ps256(object_origin), object_direction, 1);
+            const __m256 packed = _mm256_permutevar8x32_ps(both, _mm256_setr_epi32(0, 1, 2, 4, 5, 6, 6, 7));
+            const __m256 out = _mm256_blend_ps(packed, in, 0xc0);  // tmin and tmax as given
+            std::memcpy(static_cast<void*>(&object), &out, sizeof out);
+        } else {
+            static_assert(sizeof(Ray<double>) == 64, "Ray<double> is origin, direction, tmin, tmax");
+            __m256d low, high, translation;  // origin xyz + direction x; direction yz, tmin, tmax
+            std::memcpy(&low, &ray, sizeof low);
+            std::memcpy(&high, reinterpret_cast<const char*>(&ray) + sizeof low, sizeof high);
+            std::memcpy(&translation, &transform[3][0], sizeof translation);
+            __m256d direction;
+            std::memcpy(&direction, reinterpret_cast<const char*>(&ray) + sizeof(Vec3<Scalar>), sizeof direction);
+            const __m256d object_origin = times(_mm256_sub_pd(low, translation));
+            const __m256d object_direction = times(direction);
+            const __m256d out_low = _mm256_blend_pd(object_origin, _mm256_permute4x64_pd(object_direction, 0x00), 0x8);
+            const __m256d out_high = _mm256_blend_pd(_mm256_permute4x64_pd(object_direction, 0xf9), high, 0xc);
+            std::memcpy(static_cast<void*>(&object), &out_low, sizeof out_low);
+            std::memcpy(reinterpret_cast<char*>(static_cast<void*>(&object)) + sizeof out_low, &out_high, sizeof out_high);
+        }
+        return object;
+    }
+
+public:
+#elif BVH_BASELINE_LEVEL == BVH_LEVEL_SSE2
+private:
+    /// to_object with rows x and y as the two lanes of one register and row z in another.
+    Ray<Scalar> to_object_sse2(const Ray<Scalar>& ray) const {
+        struct Rows {
+            __m128d xy, z;
+        };
+        const auto times = [&](__m128d v_xy, __m128d v_z) {
+            const __m128d v0 = _mm_unpacklo_pd(v_xy, v_xy), v1 = _mm_unpackhi_pd(v_xy, v_xy);
+            const __m128d v2 = _mm_unpacklo_pd(v_z, v_z);
+            const __m128d xy = _mm_add_pd(_mm_add_pd(opaque(_mm_mul_pd(_mm_loadu_pd(&inverse[0][0]), v0)),
+                                                     opaque(_mm_mul_pd(_mm_loadu_pd(&inverse[1][0]), v1))),
+                                          opaque(_mm_mul_pd(_mm_loadu_pd(&inverse[2][0]), v2)));
+            const __m128d z = _mm_add_sd(_mm_add_sd(opaque(_mm_mul_sd(_mm_load_sd(&inverse[0][2]), v0)),
+                                                    opaque(_mm_mul_sd(_mm_load_sd(&inverse[1][2]), v1))),
+                                         opaque(_mm_mul_sd(_mm_load_sd(&inverse[2][2]), v2)));
+            return Rows{xy, z};
+        };
+        Ray<Scalar> object{{}, {}, ray.tmin, ray.tmax};
+        if constexpr (std::is_same_v<Scalar, float>) {
+            const auto pair = [](const float* p) {
+                double two;  // the bits of two floats, loaded as one (memcpy: no aliasing of float as double)
+                std::memcpy(&two, p, sizeof two);
+                return _mm_cvtps_pd(_mm_castpd_ps(_mm_set_sd(two)));
+            };
+            const auto one = [](float x) { return _mm_cvtss_sd(_mm_setzero_pd(), _mm_set_ss(x)); };
+            const auto [origin_xy, origin_z] =
+                times(_mm_sub_pd(pair(&ray.origin.x), pair(&transform[3][0])),
+                      _mm_sub_sd(one(ray.origin.z), one(transform[3][2])));
+            const auto [direction_xy, direction_z] = times(pair(&ray.direction.x), one(ray.direction.z));
+            const auto store = [](Vec3<float>& out, __m128d xy, __m128d z) {
+                float lanes[4];
+                _mm_storeu_ps(lanes, _mm_cvtpd_ps(xy));
+                out.x = lanes[0], out.y = lanes[1];
+                out.z = _mm_cvtss_f32(_mm_cvtsd_ss(_mm_setzero_ps(), z));
+            };
+            store(object.origin, origin_xy, origin_z);
+            store(object.direction, direction_xy, direction_z);
+        } else {
+            const auto [origin_xy, origin_z] = times(_mm_sub_pd(_mm_loadu_pd(&ray.origin.x), _mm_loadu_pd(&transform[3][0])),
+                                                     _mm_sub_sd(_mm_load_sd(&ray.origin.z), _mm_load_sd(&transform[3][2])));
+            const auto [direction_xy, direction_z] = times(_mm_loadu_pd(&ray.direction.x), _mm_load_sd(&ray.direction.z));
+            _mm_storeu_pd(&object.origin.x, origin_xy);
+            _mm_store_sd(&object.origin.z, origin_z);
+            _mm_storeu_pd(&object.direction.x, direction_xy);
+            _mm_store_sd(&object.direction.z, direction_z);
+        }
+        return object;
+    }
+
+public:
+#endif
 
     /// The nearest hit of the bottom tree along the world ray, t in world ray units.
     /// `instance` is left 0 for the top tree to fill in.
