@@ -485,3 +485,59 @@ TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whic
     INFO(rays << " rays, " << different << " object rays differ from the one-lane reference");
     CHECK(different == 0);
 }
+
+TEMPLATE_TEST_CASE("instances: an instance's box holds every transformed triangle and is no looser than the "
+                   "image of its tree's box",
+                   "[instances]", float, double) {
+    using T = TestType;
+    bvh_support::Random random(37);
+    // Ordinary coordinates (the box from the root's children) and coordinates in the scaled frame
+    // (above 2^32 for float, 2^256 for double: the box from the tree's own box).
+    for (const double size : {1.0, std::is_same_v<T, float> ? 1e30 : 1e90}) {
+        // A rod of small triangles along the diagonal: its box is a cube, its root's children
+        // are small cubes along the diagonal.
+        std::vector<bvh::Triangle<T>> mesh;
+        for (int i = 0; i < 400; ++i) {
+            const double s = 1 + i / 40.0;
+            const auto at = [&](double dx, double dy, double dz) {
+                return bvh::Vec3<T>(T((s + dx) * size), T((s + dy) * size), T((s + dz) * size));
+            };
+            mesh.push_back({at(0, 0, 0), at(0.05, 0, 0.02), at(0, 0.05, 0.03)});
+        }
+        const Tree<T> tree(mesh);
+        INFO("mesh scale " << size << ", frame exponent " << tree.frame_exponent());
+        CHECK((tree.frame_exponent() != 0) == (size > 1));
+        const bvh::Aabb<T> local = tree.bounds();
+        std::size_t tighter = 0, outside = 0, looser = 0;
+        for (int i = 0; i < 100; ++i) {
+            const auto placement = random_placement<T>(random, 10 * size, 0.5, 2);
+            const bvh::Instance<Tree<T>> instance{&tree, placement.transform, 0};
+            const bvh::Aabb<T> box = instance.bounds();
+            // The image of the tree's box in long double, as corners: the loosest box allowed.
+            bvh::Aabb<Wide> image{bvh::Vec3<Wide>(std::numeric_limits<Wide>::infinity()),
+                                  bvh::Vec3<Wide>(-std::numeric_limits<Wide>::infinity())};
+            for (int corner = 0; corner < 8; ++corner) {
+                const bvh::Vec3<Wide> p(Wide(corner & 1 ? local.max.x : local.min.x),
+                                        Wide(corner & 2 ? local.max.y : local.min.y),
+                                        Wide(corner & 4 ? local.max.z : local.min.z));
+                image.extend(to_world(placement.transform, p));
+            }
+            const Wide slack = 1e-5L * size * 40;  // the box's outward rounding, in T
+            for (int a = 0; a < 3; ++a)
+                looser += Wide(box.min[a]) < image.min[a] - slack || Wide(box.max[a]) > image.max[a] + slack;
+            Wide box_extent = 0, image_extent = 0;
+            for (int a = 0; a < 3; ++a)
+                box_extent += Wide(box.max[a]) - Wide(box.min[a]), image_extent += image.max[a] - image.min[a];
+            tighter += box_extent < image_extent * 0.995L;
+            for (const auto& t : mesh)
+                for (const auto& p : {t.p0, t.p1, t.p2}) {
+                    const bvh::Vec3<Wide> w = to_world(placement.transform, widen(p));
+                    for (int a = 0; a < 3; ++a) outside += w[a] < Wide(box.min[a]) || w[a] > Wide(box.max[a]);
+                }
+        }
+        CHECK(outside == 0);
+        CHECK(looser == 0);
+        // Rotated, the children's images hug the rod better than its whole box's image does.
+        if (size == 1.0) CHECK(tighter >= 90);
+    }
+}

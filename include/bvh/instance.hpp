@@ -132,42 +132,31 @@ struct Instance {
     glm::mat<3, 3, std::conditional_t<std::is_same_v<Scalar, float>, double, Scalar>> inverse{
         std::conditional_t<std::is_same_v<Scalar, float>, double, Scalar>(0)};
 
-    /// The box of the bottom tree's box transformed, as centre M c + b and half extent |M| h
-    /// (Arvo 1990: exactly the box of the transformed box), in Wide, each side moved outward
-    /// by a bound of that rounding and rounded outward to Scalar, so that it contains the exact
-    /// image of every bottom primitive. Throws std::invalid_argument for a null or empty tree
-    /// or a bad transform (see above).
+    /// The union of the boxes of the bottom tree's root children transformed, each as centre
+    /// M c + b and half extent |M| h (Arvo 1990: exactly the box of the transformed box), in
+    /// Wide, each side moved outward by a bound of that rounding and rounded outward to Scalar,
+    /// so that it contains the exact image of every bottom primitive. The children's boxes, not
+    /// the tree's one box: a rotated box's box is loose, and the union of its parts' is tighter
+    /// (16 rotated bunnies: an eighth fewer instance visits per ray). Throws
+    /// std::invalid_argument for a null or empty tree or a bad transform (see above).
     Aabb<Scalar> bounds() const {
         if (const char* problem = detail::transform_problem(transform)) detail::throw_error(std::invalid_argument(problem));
         if (!tree) detail::throw_error(std::invalid_argument("the instance has no tree"));
         const Aabb<Scalar> local = tree->bounds();
         if (local.empty()) detail::throw_error(std::invalid_argument("the instance's tree is empty"));
-        // Each side is a sum of 7 terms (and c, h each rounded once), every rounding relative
-        // to the sum of their magnitudes: 16 units of Wide cover them with room.
-        constexpr Wide pad = 16 * std::numeric_limits<Wide>::epsilon();
-        Wide c[3], h[3];
-        for (int a = 0; a < 3; ++a) {
-            c[a] = (Wide(local.min[a]) + Wide(local.max[a])) / 2;
-            h[a] = (Wide(local.max[a]) - Wide(local.min[a])) / 2;
-        }
-        Aabb<Scalar> box;
-        for (int r = 0; r < 3; ++r) {
-            Wide centre = Wide(transform[3][r]), radius = 0, magnitude = std::abs(centre);
-            for (int a = 0; a < 3; ++a) {
-                const Wide m = Wide(transform[a][r]), term = m * c[a];
-                centre += term;
-                radius += std::abs(m) * h[a];
-                magnitude += std::abs(term);
-            }
-            magnitude += radius;
-            box.min[r] = detail::round_outward<Scalar>(centre - radius - pad * magnitude, false);
-            box.max[r] = detail::round_outward<Scalar>(centre + radius + pad * magnitude, true);
-        }
-        return box;
+        const auto& nodes = tree->traversal_nodes();
+        // A layout in a scaled frame (scenes of extreme size) has its boxes in that frame: use the
+        // tree's box, which is in the scene's.
+        if (tree->frame_exponent() != 0 || nodes.empty() || !nodes[0].used(0))
+            return transformed<1>({&local.min.x, &local.min.y, &local.min.z}, {&local.max.x, &local.max.y, &local.max.z});
+        const auto& root = nodes[0];
+        return transformed<std::remove_reference_t<decltype(root)>::width>({root.lo_x, root.lo_y, root.lo_z},
+                                                                           {root.hi_x, root.hi_y, root.hi_z});
     }
-    /// The centre of bounds(), as the image of the bottom box's centre: an affine map takes the
-    /// box to a parallelepiped symmetric about that point, so its box is too (equal up to one
-    /// rounding, and a quarter of the work of bounds()).
+    /// The image of the centre of the bottom tree's box: where the instance is, for the builder
+    /// to sort and bin instances by (a quarter of the work of one transformed box). Near the
+    /// centre of bounds(), though not always inside it: the union of the children's images
+    /// need not cover the image of the whole box's centre.
     /// (The tree's validation calls bounds() first, which rejects what this does not check.)
     Vec3<Scalar> centroid() const {
         if (!tree || tree->empty()) return Vec3<Scalar>(0);
@@ -222,6 +211,45 @@ struct Instance {
         return object;
     }
 
+private:
+    /// The box of the images of the N boxes whose planes are lo[axis][k], hi[axis][k] (see
+    /// bounds()), planes as a wide node stores them; an empty box (lo > hi: an unused lane)
+    /// counts as box 0.
+    template <int N>
+    Aabb<Scalar> transformed(const Scalar* const (&lo)[3], const Scalar* const (&hi)[3]) const {
+        // Each side is a sum of 7 terms (and c, h each rounded once), every rounding relative
+        // to the sum of their magnitudes: 16 units of Wide cover them with room.
+        constexpr Wide pad = 16 * std::numeric_limits<Wide>::epsilon();
+        Wide c[3][N], h[3][N];
+        for (int a = 0; a < 3; ++a)
+            for (int k = 0; k < N; ++k) {
+                const bool used = lo[a][k] <= hi[a][k];
+                const Wide low = Wide(used ? lo[a][k] : lo[a][0]), high = Wide(used ? hi[a][k] : hi[a][0]);
+                c[a][k] = (low + high) / 2;
+                h[a][k] = (high - low) / 2;
+            }
+        Aabb<Scalar> box;
+        for (int r = 0; r < 3; ++r) {
+            const Wide m0 = Wide(transform[0][r]), m1 = Wide(transform[1][r]), m2 = Wide(transform[2][r]);
+            const Wide b = Wide(transform[3][r]);
+            Wide lower[N], upper[N];
+            for (int k = 0; k < N; ++k) {
+                const Wide t0 = m0 * c[0][k], t1 = m1 * c[1][k], t2 = m2 * c[2][k];
+                const Wide centre = b + t0 + t1 + t2;
+                const Wide radius = std::abs(m0) * h[0][k] + std::abs(m1) * h[1][k] + std::abs(m2) * h[2][k];
+                const Wide magnitude = std::abs(b) + std::abs(t0) + std::abs(t1) + std::abs(t2) + radius;
+                lower[k] = centre - radius - pad * magnitude;
+                upper[k] = centre + radius + pad * magnitude;
+            }
+            Wide lowest = lower[0], highest = upper[0];
+            for (int k = 1; k < N; ++k) lowest = std::min(lowest, lower[k]), highest = std::max(highest, upper[k]);
+            box.min[r] = detail::round_outward<Scalar>(lowest, false);
+            box.max[r] = detail::round_outward<Scalar>(highest, true);
+        }
+        return box;
+    }
+
+public:
 #if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
 private:
     /// to_object with the rows of the inverse as the lanes of one register: origin and direction

@@ -5,7 +5,7 @@
 /// A Primitive is any type with
 ///   using Scalar = float or double;
 ///   Aabb<Scalar> bounds() const;      // encloses the primitive
-///   Vec3<Scalar> centroid() const;    // a representative point inside bounds(), used to split
+///   Vec3<Scalar> centroid() const;    // a representative point (near bounds()), used to sort and bin
 /// and, for the built-in ray queries only,
 ///   std::optional<Hit<Scalar>> intersect(const Ray<Scalar>&) const;
 /// A primitive may also offer intersect(const WatertightRay<Scalar>&) (as Triangle does) to
