@@ -270,6 +270,33 @@ void check_triangles() {
     for (auto& t : moved) t = {t.p0 * T(2), t.p1 * T(2), t.p2 + bvh::Vec3<T>(T(0.5))};
     refitted.refit(moved);
     check_tree(refitted, moved, "refitted");
+    // Instances: the tree under the identity and again translated by (4, 0, 0). A world ray
+    // hits what the bottom tree hits along it, or along it moved back by 4 (in double, as
+    // the transform does), whichever is nearer.
+    using Bottom = bvh::Bvh<bvh::Triangle<T>>;
+    const Bottom bottom(triangles);
+    glm::mat<4, 4, T> shift(T(1));
+    shift[3] = glm::vec<4, T>(T(4), T(0), T(0), T(1));
+    const bvh::Bvh<bvh::Instance<Bottom>> top(
+        std::vector<bvh::Instance<Bottom>>{{&bottom, glm::mat<4, 4, T>(T(1)), 0}, {&bottom, shift, 1}});
+    const auto instance_rays = random_rays<T>(400, 8);
+    for (std::size_t r = 0; r < instance_rays.size(); ++r) {
+        bvh::Ray<T> ray = instance_rays[r];
+        ray.origin.x += T(2) * T(r % 3);  // some rays start between or beyond the copies
+        bvh::Ray<T> back = ray;
+        back.origin.x = T(double(ray.origin.x) - 4.0);
+        const auto near = bottom.closest_hit(ray), far = bottom.closest_hit(back);
+        const auto hit = top.closest_hit(ray);
+        bool agree = hit.has_value() == (near || far);
+        if (hit && agree) {
+            const bool first = near && (!far || near->t <= far->t), tie = near && far && near->t == far->t;
+            const auto& expected = first ? *near : *far;
+            agree = hit->t == expected.t &&
+                    (tie || (hit->instance == (first ? 0u : 1u) && hit->primitive == expected.primitive));
+        }
+        check(agree, "instances", r);
+        check(top.any_hit(ray) == (near || far), "instances, any hit", r);
+    }
     // glm's own vectors (aligned in one variant) convert to the library's.
     const glm::vec<3, T> a(0, 0, 0), b(1, 0, 0), c(0, 1, 0), origin(T(0.25), T(0.25), -1), up(0, 0, 1);
     const bvh::Bvh<bvh::Triangle<T>> single(std::vector<bvh::Triangle<T>>{{a, b, c}});
