@@ -540,4 +540,23 @@ TEMPLATE_TEST_CASE("instances: an instance's box holds every transformed triangl
         // Rotated, the children's images hug the rod better than its whole box's image does.
         if (size == 1.0) CHECK(tighter >= 90);
     }
+    // A scale that takes the image past the scalar's range (and, for double, past the range of
+    // the double arithmetic of the children's union, which then leaves it to long double): the
+    // box must still hold everything, with infinite sides, not NaN.
+    const std::vector<bvh::Triangle<T>> far_mesh{{{-50, 0, 0}, {1, 60, 0}, {0, 1, 70}},
+                                                 {{80, -90, 30}, {20, 0, -40}, {0, 50, 100}}};
+    const Tree<T> far_tree(far_mesh);
+    REQUIRE(far_tree.frame_exponent() == 0);
+    const double huge = std::is_same_v<T, float> ? 1e37 : 1e307;
+    const auto spread = place<T>({1, 0.3, 0.2, 0.1}, {huge, huge, huge}, {0, 0, 0});
+    const bvh::Aabb<T> far_box = bvh::Instance<Tree<T>>{&far_tree, spread.transform, 0}.bounds();
+    for (int a = 0; a < 3; ++a) {
+        CHECK(!std::isnan(far_box.min[a]));
+        CHECK(!std::isnan(far_box.max[a]));
+    }
+    for (const auto& t : far_mesh)
+        for (const auto& p : {t.p0, t.p1, t.p2}) {
+            const bvh::Vec3<Wide> w = to_world(spread.transform, widen(p));
+            for (int a = 0; a < 3; ++a) CHECK((Wide(far_box.min[a]) <= w[a] && w[a] <= Wide(far_box.max[a])));
+        }
 }

@@ -147,18 +147,22 @@ struct Instance {
         const auto& nodes = tree->traversal_nodes();
         // A layout in a scaled frame (scenes of extreme size) has its boxes in that frame: use the
         // tree's box, which is in the scene's.
-        if (tree->frame_exponent() != 0 || nodes.empty() || !nodes[0].used(0)) {
-            const Scalar planes[6][1] = {{local.min.x}, {local.max.x}, {local.min.y},
-                                         {local.max.y}, {local.min.z}, {local.max.z}};
-            return transformed(planes);
-        }
+        const Scalar whole[6][1] = {{local.min.x}, {local.max.x}, {local.min.y},
+                                    {local.max.y}, {local.min.z}, {local.max.z}};
+        if (tree->frame_exponent() != 0 || nodes.empty() || !nodes[0].used(0)) return transformed<Wide>(whole);
         const auto& root = nodes[0];
         using Node = std::remove_reference_t<decltype(root)>;
         // The node begins with its six planes, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z (wide_node.hpp).
         static_assert(Node::plane_offset(2, true) == 5 * sizeof root.lo_x, "the planes are the node's first bytes");
         Scalar planes[6][Node::lanes];
         std::memcpy(planes, static_cast<const void*>(&root), sizeof planes);
-        return transformed(planes);
+        // The children in double for both scalars (eight boxes in long double cost a double tree
+        // 3.6 times the top-level build); the padding covers double's rounding as it covers
+        // Wide's. Where double overflows, the one box in long double decides.
+        const Aabb<Scalar> box = transformed<double>(planes);
+        if constexpr (!std::is_same_v<Wide, double>)
+            if (!is_finite(box.min) || !is_finite(box.max)) return transformed<Wide>(whole);
+        return box;
     }
     /// The image of the centre of the bottom tree's box: where the instance is, for the builder
     /// to sort and bin instances by (a quarter of the work of one transformed box). Near the
@@ -222,35 +226,36 @@ private:
     /// The box of the images of the N boxes whose planes are planes[2 axis][k] (min) and
     /// planes[2 axis + 1][k] (max), as a wide node stores them (see bounds()); an empty box
     /// (min > max: an unused lane) counts as box 0.
-    template <std::size_t N>
+    /// Computed in W (double or Wide).
+    template <class W, std::size_t N>
     Aabb<Scalar> transformed(const Scalar (&planes)[6][N]) const {
         // Each side is a sum of 7 terms (and c, h each rounded once), every rounding relative
-        // to the sum of their magnitudes: 16 units of Wide cover them with room.
-        constexpr Wide pad = 16 * std::numeric_limits<Wide>::epsilon();
-        Wide c[3][N], h[3][N];
+        // to the sum of their magnitudes: 16 units of W cover them with room.
+        constexpr W pad = 16 * std::numeric_limits<W>::epsilon();
+        W c[3][N], h[3][N];
         for (int a = 0; a < 3; ++a)
             for (std::size_t k = 0; k < N; ++k) {
                 const Scalar lo = planes[2 * a][k], hi = planes[2 * a + 1][k];
                 const Scalar lo0 = planes[2 * a][0], hi0 = planes[2 * a + 1][0];
                 const bool used = lo <= hi;
-                const Wide low = Wide(used ? lo : lo0), high = Wide(used ? hi : hi0);
+                const W low = W(used ? lo : lo0), high = W(used ? hi : hi0);
                 c[a][k] = (low + high) / 2;
                 h[a][k] = (high - low) / 2;
             }
         Aabb<Scalar> box;
         for (int r = 0; r < 3; ++r) {
-            const Wide m0 = Wide(transform[0][r]), m1 = Wide(transform[1][r]), m2 = Wide(transform[2][r]);
-            const Wide b = Wide(transform[3][r]);
-            Wide lower[N], upper[N];
+            const W m0 = W(transform[0][r]), m1 = W(transform[1][r]), m2 = W(transform[2][r]);
+            const W b = W(transform[3][r]);
+            W lower[N], upper[N];
             for (std::size_t k = 0; k < N; ++k) {
-                const Wide t0 = m0 * c[0][k], t1 = m1 * c[1][k], t2 = m2 * c[2][k];
-                const Wide centre = b + t0 + t1 + t2;
-                const Wide radius = std::abs(m0) * h[0][k] + std::abs(m1) * h[1][k] + std::abs(m2) * h[2][k];
-                const Wide magnitude = std::abs(b) + std::abs(t0) + std::abs(t1) + std::abs(t2) + radius;
+                const W t0 = m0 * c[0][k], t1 = m1 * c[1][k], t2 = m2 * c[2][k];
+                const W centre = b + t0 + t1 + t2;
+                const W radius = std::abs(m0) * h[0][k] + std::abs(m1) * h[1][k] + std::abs(m2) * h[2][k];
+                const W magnitude = std::abs(b) + std::abs(t0) + std::abs(t1) + std::abs(t2) + radius;
                 lower[k] = centre - radius - pad * magnitude;
                 upper[k] = centre + radius + pad * magnitude;
             }
-            Wide lowest = lower[0], highest = upper[0];
+            W lowest = lower[0], highest = upper[0];
             for (std::size_t k = 1; k < N; ++k) lowest = std::min(lowest, lower[k]), highest = std::max(highest, upper[k]);
             box.min[r] = detail::round_outward<Scalar>(lowest, false);
             box.max[r] = detail::round_outward<Scalar>(highest, true);
