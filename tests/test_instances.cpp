@@ -559,4 +559,33 @@ TEMPLATE_TEST_CASE("instances: an instance's box holds every transformed triangl
             const bvh::Vec3<Wide> w = to_world(spread.transform, widen(p));
             for (int a = 0; a < 3; ++a) CHECK((Wide(far_box.min[a]) <= w[a] && w[a] <= Wide(far_box.max[a])));
         }
+    if constexpr (std::is_same_v<T, double>) {
+        // Double's own arithmetic at its edges: one child's image overflows (inf - inf: a NaN
+        // side that must not be dropped from the union), or the image is subnormal (where the
+        // relative padding rounds to nothing).
+        const auto holds_every_vertex = [](const std::vector<bvh::Triangle<T>>& mesh, const glm::mat<4, 4, T>& m) {
+            const Tree<T> edge_tree(mesh);
+            const bvh::Aabb<T> box = bvh::Instance<Tree<T>>{&edge_tree, m, 0}.bounds();
+            std::size_t escaped = 0;
+            for (const auto& t : mesh)
+                for (const auto& p : {t.p0, t.p1, t.p2}) {
+                    const bvh::Vec3<Wide> w = to_world(m, widen(p));
+                    for (int a = 0; a < 3; ++a) escaped += !(Wide(box.min[a]) <= w[a] && w[a] <= Wide(box.max[a]));
+                }
+            return escaped;
+        };
+        std::vector<bvh::Triangle<T>> split;  // 16 triangles near the origin, 16 near x = 1e77
+        for (int i = 0; i < 16; ++i) split.push_back({{T(i), 0, 0}, {T(i) + 0.5, 0.5, 0}, {T(i), 0.5, 0.5}});
+        for (int i = 0; i < 16; ++i) {
+            const T x = 1e77 + i * 1e60, y = 1e77 - 1e67;
+            split.push_back({{x, y, 0}, {x + 1e59, y + 1e59, 0}, {x, y + 1e59, 1}});
+        }
+        glm::mat<4, 4, T> shear(T(1));
+        shear[0][0] = 1e240, shear[1][0] = -1e240;  // x' = 1e240 (x - y)
+        CHECK(holds_every_vertex(split, shear) == 0);
+        const T k = std::ldexp(1.0, -76);
+        glm::mat<4, 4, T> shrink(T(1));
+        shrink[0][0] = shrink[1][1] = shrink[2][2] = 5 * std::ldexp(1.0, -998);
+        CHECK(holds_every_vertex({{{k, k, k}, {2 * k, 2 * k, k}, {k, 2 * k, 2 * k}}}, shrink) == 0);
+    }
 }

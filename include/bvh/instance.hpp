@@ -230,8 +230,10 @@ private:
     template <class W, std::size_t N>
     Aabb<Scalar> transformed(const Scalar (&planes)[6][N]) const {
         // Each side is a sum of 7 terms (and c, h each rounded once), every rounding relative
-        // to the sum of their magnitudes: 16 units of W cover them with room.
+        // to the sum of their magnitudes: 16 units of W cover them with room. Below W's normal
+        // range a rounding errs by up to half the smallest subnormal instead: 16 of those too.
         constexpr W pad = 16 * std::numeric_limits<W>::epsilon();
+        constexpr W tiny = 16 * std::numeric_limits<W>::denorm_min();
         W c[3][N], h[3][N];
         for (int a = 0; a < 3; ++a)
             for (std::size_t k = 0; k < N; ++k) {
@@ -252,11 +254,18 @@ private:
                 const W centre = b + t0 + t1 + t2;
                 const W radius = std::abs(m0) * h[0][k] + std::abs(m1) * h[1][k] + std::abs(m2) * h[2][k];
                 const W magnitude = std::abs(b) + std::abs(t0) + std::abs(t1) + std::abs(t2) + radius;
-                lower[k] = centre - radius - pad * magnitude;
-                upper[k] = centre + radius + pad * magnitude;
+                lower[k] = centre - radius - (pad * magnitude + tiny);
+                upper[k] = centre + radius + (pad * magnitude + tiny);
             }
+            // A side that overflowed W (inf - inf) is NaN, which std::min would skip: the whole
+            // box is NaN then, for the caller to redo in a wider type (or reject).
+            bool numbers = true;
             W lowest = lower[0], highest = upper[0];
-            for (std::size_t k = 1; k < N; ++k) lowest = std::min(lowest, lower[k]), highest = std::max(highest, upper[k]);
+            for (std::size_t k = 0; k < N; ++k) {
+                numbers = numbers && lower[k] == lower[k] && upper[k] == upper[k];
+                lowest = std::min(lowest, lower[k]), highest = std::max(highest, upper[k]);
+            }
+            if (!numbers) lowest = highest = std::numeric_limits<W>::quiet_NaN();
             box.min[r] = detail::round_outward<Scalar>(lowest, false);
             box.max[r] = detail::round_outward<Scalar>(highest, true);
         }
