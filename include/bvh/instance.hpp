@@ -134,8 +134,8 @@ struct Instance {
 
     /// The union of the boxes of the bottom tree's root children transformed, each as centre
     /// M c + b and half extent |M| h (Arvo 1990: exactly the box of the transformed box), in
-    /// Wide, each side moved outward by a bound of that rounding and rounded outward to Scalar,
-    /// so that it contains the exact image of every bottom primitive. The children's boxes, not
+    /// double, each side moved outward by a bound of that rounding and rounded outward to
+    /// Scalar, so that it contains the exact image of every bottom primitive. The children's boxes, not
     /// the tree's one box: a rotated box's box is loose, and the union of its parts' is tighter
     /// (16 rotated bunnies: an eighth fewer instance visits per ray). Throws
     /// std::invalid_argument for a null or empty tree or a bad transform (see above).
