@@ -455,12 +455,12 @@ TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whic
     using T = TestType;
     const Tree<T> tree(bvh_support::icosphere<T>(1, 1.0));
     bvh_support::Random random(31);
-    std::size_t rays = 0, different = 0;
+    std::size_t rays = 0, different = 0, interval_changed = 0;
     for (int i = 0; i < 200; ++i) {
         const double spread = i % 4 == 0 ? 0.0 : i % 4 == 1 ? 10.0 : i % 4 == 2 ? 1e6 : 1e-3;
         const double scale = std::pow(10.0, random.uniform(-3, 3));
-        bvh::Instance<Tree<T>> instance{&tree, random_placement<T>(random, spread, scale, 2 * scale, i % 5 == 0).transform,
-                                        std::uint32_t(i)};
+        bvh::Instance<Tree<T>> instance{
+            &tree, random_placement<T>(random, spread, scale, 2 * scale, i % 5 == 0).transform, std::uint32_t(i)};
         instance.prepare();
         for (int k = 0; k < 50; ++k) {
             bvh::Ray<T> ray;
@@ -478,17 +478,18 @@ TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whic
                                reference.direction.y, reference.direction.z, reference.tmin,     reference.tmax};
             ++rays;
             different += std::memcmp(got, want, sizeof got) != 0;
-            CHECK(reference.tmin == ray.tmin);
-            CHECK(reference.tmax == ray.tmax);
+            interval_changed += !(reference.tmin == ray.tmin && reference.tmax == ray.tmax);
         }
     }
     INFO(rays << " rays, " << different << " object rays differ from the one-lane reference");
     CHECK(different == 0);
+    CHECK(interval_changed == 0);  // t carries over: [tmin, tmax] as given
 }
 
-TEMPLATE_TEST_CASE("instances: an instance's box holds every transformed triangle and is no looser than the "
-                   "image of its tree's box",
-                   "[instances]", float, double) {
+TEMPLATE_TEST_CASE(
+    "instances: an instance's box holds every transformed triangle and is no looser than the "
+    "image of its tree's box",
+    "[instances]", float, double) {
     using T = TestType;
     bvh_support::Random random(37);
     // Ordinary coordinates (the box from the root's children) and coordinates in the scaled frame

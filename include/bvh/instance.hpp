@@ -135,9 +135,9 @@ struct Instance {
     /// The union of the boxes of the bottom tree's root children transformed, each as centre
     /// M c + b and half extent |M| h (Arvo 1990: exactly the box of the transformed box), in
     /// double, each side moved outward by a bound of that rounding and rounded outward to
-    /// Scalar, so that it contains the exact image of every bottom primitive. The children's boxes, not
-    /// the tree's one box: a rotated box's box is loose, and the union of its parts' is tighter
-    /// (16 rotated bunnies: an eighth fewer instance visits per ray). Throws
+    /// Scalar, so that it contains the exact image of every bottom primitive. The children's
+    /// boxes, not the tree's one box: a rotated box's box is loose, and the union of its parts'
+    /// is tighter (16 rotated bunnies: an eighth fewer instance visits per ray). Throws
     /// std::invalid_argument for a null or empty tree or a bad transform (see above).
     Aabb<Scalar> bounds() const {
         if (const char* problem = detail::transform_problem(transform)) detail::throw_error(std::invalid_argument(problem));
@@ -222,6 +222,16 @@ struct Instance {
         return object;
     }
 
+    /// The nearest hit of the bottom tree along the world ray, t in world ray units.
+    /// `instance` is left 0 for the top tree to fill in.
+    std::optional<InstanceHit<Scalar>> intersect(const Ray<Scalar>& ray) const {
+        const auto hit = tree->closest_hit(to_object(ray));
+        if (!hit) return std::nullopt;
+        return InstanceHit<Scalar>{0, hit->primitive, hit->t, hit->u, hit->v};
+    }
+    /// Whether the bottom tree is hit along the world ray (its any_hit: stops at the first hit).
+    bool any_hit(const Ray<Scalar>& ray) const { return tree->any_hit(to_object(ray)); }
+
 private:
     /// The box of the images of the N boxes whose planes are planes[2 axis][k] (min) and
     /// planes[2 axis + 1][k] (max), as a wide node stores them (see bounds()); an empty box
@@ -272,9 +282,7 @@ private:
         return box;
     }
 
-public:
 #if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
-private:
     /// to_object with the rows of the inverse as the lanes of one register: origin and direction
     /// each take three broadcasts, three products and two sums. Lane 3 carries junk that no store
     /// keeps; the last column is loaded masked, so nothing past `inverse` is read.
@@ -315,14 +323,13 @@ private:
             const __m256d out_low = _mm256_blend_pd(object_origin, _mm256_permute4x64_pd(object_direction, 0x00), 0x8);
             const __m256d out_high = _mm256_blend_pd(_mm256_permute4x64_pd(object_direction, 0xf9), high, 0xc);
             std::memcpy(static_cast<void*>(&object), &out_low, sizeof out_low);
-            std::memcpy(reinterpret_cast<char*>(static_cast<void*>(&object)) + sizeof out_low, &out_high, sizeof out_high);
+            std::memcpy(reinterpret_cast<char*>(static_cast<void*>(&object)) + sizeof out_low, &out_high,
+                        sizeof out_high);
         }
         return object;
     }
 
-public:
 #elif BVH_BASELINE_LEVEL == BVH_LEVEL_SSE2
-private:
     /// to_object with rows x and y as the two lanes of one register and row z in another.
     Ray<Scalar> to_object_sse2(const Ray<Scalar>& ray) const {
         struct Rows {
@@ -347,9 +354,8 @@ private:
                 return _mm_cvtps_pd(_mm_castpd_ps(_mm_set_sd(two)));
             };
             const auto one = [](float x) { return _mm_cvtss_sd(_mm_setzero_pd(), _mm_set_ss(x)); };
-            const auto [origin_xy, origin_z] =
-                times(_mm_sub_pd(pair(&ray.origin.x), pair(&transform[3][0])),
-                      _mm_sub_sd(one(ray.origin.z), one(transform[3][2])));
+            const auto [origin_xy, origin_z] = times(_mm_sub_pd(pair(&ray.origin.x), pair(&transform[3][0])),
+                                                     _mm_sub_sd(one(ray.origin.z), one(transform[3][2])));
             const auto [direction_xy, direction_z] = times(pair(&ray.direction.x), one(ray.direction.z));
             const auto store = [](Vec3<float>& out, __m128d xy, __m128d z) {
                 float lanes[4];
@@ -360,9 +366,11 @@ private:
             store(object.origin, origin_xy, origin_z);
             store(object.direction, direction_xy, direction_z);
         } else {
-            const auto [origin_xy, origin_z] = times(_mm_sub_pd(_mm_loadu_pd(&ray.origin.x), _mm_loadu_pd(&transform[3][0])),
-                                                     _mm_sub_sd(_mm_load_sd(&ray.origin.z), _mm_load_sd(&transform[3][2])));
-            const auto [direction_xy, direction_z] = times(_mm_loadu_pd(&ray.direction.x), _mm_load_sd(&ray.direction.z));
+            const auto [origin_xy, origin_z] =
+                times(_mm_sub_pd(_mm_loadu_pd(&ray.origin.x), _mm_loadu_pd(&transform[3][0])),
+                      _mm_sub_sd(_mm_load_sd(&ray.origin.z), _mm_load_sd(&transform[3][2])));
+            const auto [direction_xy, direction_z] =
+                times(_mm_loadu_pd(&ray.direction.x), _mm_load_sd(&ray.direction.z));
             _mm_storeu_pd(&object.origin.x, origin_xy);
             _mm_store_sd(&object.origin.z, origin_z);
             _mm_storeu_pd(&object.direction.x, direction_xy);
@@ -370,19 +378,7 @@ private:
         }
         return object;
     }
-
-public:
 #endif
-
-    /// The nearest hit of the bottom tree along the world ray, t in world ray units.
-    /// `instance` is left 0 for the top tree to fill in.
-    std::optional<InstanceHit<Scalar>> intersect(const Ray<Scalar>& ray) const {
-        const auto hit = tree->closest_hit(to_object(ray));
-        if (!hit) return std::nullopt;
-        return InstanceHit<Scalar>{0, hit->primitive, hit->t, hit->u, hit->v};
-    }
-    /// Whether the bottom tree is hit along the world ray (its any_hit: stops at the first hit).
-    bool any_hit(const Ray<Scalar>& ray) const { return tree->any_hit(to_object(ray)); }
 };
 
 /// A top tree tests each instance by its own box: one per leaf (against 4 per leaf, 16 bunnies:
