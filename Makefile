@@ -1,7 +1,8 @@
 # One-command entry points. Each target first installs the Debian packages it needs.
 #   make run    build and render the bundled default scene, print stats and timings
 #   make test   build and run the unit suite (Release, tests and examples at -O1, 4 tree
-#               configurations, no bench tools; MATRIX=full: -O3, all 40 and the bench tools, as CI)
+#               configurations, no bench tools; MATRIX=full: -O3, all 40 and the bench tools,
+#               which CI runs with the bench tools and examples at -O1)
 #   make bench  run the quick benchmark and write bench/results/ (BENCH=full: the whole matrix, ~1 h)
 #   make fuzz   fuzz the OFF reader and the queries on what it reads (clang, ASan+UBSan), FUZZ_SECONDS
 BUILD ?= build

@@ -4,6 +4,9 @@ find_package(benchmark REQUIRED)
 find_package(embree 3 QUIET)
 
 option(BVH_BENCH_NATIVE "Compile the benchmark (only) with -march=native" ON)
+# CI compiles the tools at -O1 only to check that they build (they are not run there): a third
+# of the Release stage's compiling otherwise. Figures from such a build mean nothing.
+set(BVH_BENCH_OPTIMISATION "" CACHE STRING "Optimisation flag added to the bench tools' build type's (CI: -O1)")
 
 add_executable(bvh_bench main.cpp harness.cpp configs_float.cpp configs_double.cpp embree.cpp)
 target_link_libraries(bvh_bench PRIVATE bvh_support benchmark::benchmark)
@@ -13,6 +16,9 @@ set(bvh_bench_flags "${CMAKE_CXX_FLAGS} ${CMAKE_CXX_FLAGS_${bvh_bench_config}}")
 if(BVH_BENCH_NATIVE)
     target_compile_options(bvh_bench PRIVATE -march=native)
     string(APPEND bvh_bench_flags " -march=native")
+endif()
+if(BVH_BENCH_OPTIMISATION)
+    string(APPEND bvh_bench_flags " ${BVH_BENCH_OPTIMISATION}")
 endif()
 if(NOT bvh_bench_config STREQUAL "RELEASE")
     message(WARNING "bvh_bench is built as '${CMAKE_BUILD_TYPE}': its figures mean little outside Release")
@@ -71,3 +77,7 @@ if(embree_FOUND)
 else()
     message(STATUS "bvh_bench: Embree 3 not found, measuring our trees only")
 endif()
+
+foreach(tool bvh_bench bvh_cold_build bvh_trace_probe bvh_animate bvh_instances bvh_trace_probe_baseline bvh_cold_build_baseline)
+    target_compile_options(${tool} PRIVATE ${BVH_BENCH_OPTIMISATION})
+endforeach()

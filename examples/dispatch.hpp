@@ -4,7 +4,6 @@
 /// instances, once per run, so the hot loops see one concrete type and no virtual calls.
 
 #include <cstddef>
-#include <stdexcept>
 #include <string>
 #include <utility>
 
@@ -43,14 +42,25 @@ inline ScalarChoice parse_scalar(const std::string& name) {
     throw UsageError("--scalar: unknown type '" + name + "' (float, double)");
 }
 
+// BVH_EXAMPLES_FEW_CONFIGS (CMake option of the same name, for CI's sanitizer build): only the
+// trees the end-to-end tests run (median and binned SAH, leaf 1 and 4), a fifth of the
+// compiling; other choices are usage errors.
+
 /// The leaf sizes compiled in.
+#ifdef BVH_EXAMPLES_FEW_CONFIGS
+inline constexpr std::size_t leaf_sizes[] = {1, 4};
+#else
 inline constexpr std::size_t leaf_sizes[] = {1, 2, 4, 8, 16};
+#endif
 
 /// Parses --leaf; only the compiled-in sizes are accepted.
 inline std::size_t parse_leaf(const std::string& text) {
-    for (std::size_t size : leaf_sizes)
+    std::string sizes;
+    for (std::size_t size : leaf_sizes) {
         if (text == std::to_string(size)) return size;
-    throw UsageError("--leaf: '" + text + "' is not one of 1, 2, 4, 8, 16");
+        sizes += (sizes.empty() ? "" : ", ") + std::to_string(size);
+    }
+    throw UsageError("--leaf: '" + text + "' is not one of " + sizes);
 }
 
 /// Carries a type through a generic lambda: f(Tag<T>{}) and then `typename decltype(tag)::type`.
@@ -63,12 +73,15 @@ struct Tag {
 template <class F>
 decltype(auto) with_split_policy(SplitChoice split, F&& f) {
     switch (split) {
-        case SplitChoice::midpoint: return f(Tag<bvh::MidpointSplit>{});
         case SplitChoice::median: return f(Tag<bvh::MedianSplit>{});
         case SplitChoice::sah: return f(Tag<bvh::BinnedSahSplit<>>{});
+#ifndef BVH_EXAMPLES_FEW_CONFIGS
+        case SplitChoice::midpoint: return f(Tag<bvh::MidpointSplit>{});
         case SplitChoice::sweep: return f(Tag<bvh::SweepSahSplit>{});
+#endif
+        default: break;
     }
-    throw std::invalid_argument("unknown split policy");
+    throw UsageError(std::string("--split: '") + to_string(split) + "' is not compiled into this build");
 }
 
 /// Calls f(std::integral_constant<std::size_t, Leaf>{}) for the chosen leaf size.
@@ -76,12 +89,14 @@ template <class F>
 decltype(auto) with_leaf_size(std::size_t leaf, F&& f) {
     switch (leaf) {
         case 1: return f(std::integral_constant<std::size_t, 1>{});
-        case 2: return f(std::integral_constant<std::size_t, 2>{});
         case 4: return f(std::integral_constant<std::size_t, 4>{});
+#ifndef BVH_EXAMPLES_FEW_CONFIGS
+        case 2: return f(std::integral_constant<std::size_t, 2>{});
         case 8: return f(std::integral_constant<std::size_t, 8>{});
         case 16: return f(std::integral_constant<std::size_t, 16>{});
+#endif
     }
-    throw UsageError("--leaf " + std::to_string(leaf) + " is not compiled in (1, 2, 4, 8, 16)");
+    throw UsageError("--leaf " + std::to_string(leaf) + " is not compiled into this build");
 }
 
 /// Calls f(Tag<bvh::Bvh<Primitive<T>, Policy, Leaf>>{}) for the chosen scalar, split and leaf
