@@ -95,15 +95,13 @@ endforeach()
 
 # A user's program over every public header, with strict warnings and -Werror: our headers
 # must be clean, so here (unlike for outside users) their directory is not a system one.
-# Built again without exceptions, without SIMD and with GLM's aligned vec3, to keep the suite
-# quick in optimised builds at -O1 (-O0 in the few matrix: what they check, that the variant
-# compiles and answers right, does not need the optimiser; the optimiser's warnings are the
-# first build's); each variant runs its own brute-force checks.
+# Built again without exceptions, without SIMD and with GLM's aligned vec3, at -O0 in
+# optimised builds (half the compile time of -O1): what they check, that the variant compiles
+# and answers right, does not need the optimiser; the optimiser's warnings are the first
+# build's. Each variant runs its own brute-force checks.
 set(BVH_STRICT_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wsign-conversion -Werror)
-if(BVH_TEST_OPTIMISATION)
+if(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
     set(BVH_VARIANT_OPTIMISATION -O0)
-elseif(CMAKE_BUILD_TYPE MATCHES "^(Release|RelWithDebInfo|MinSizeRel)$")
-    set(BVH_VARIANT_OPTIMISATION -O1)
 else()
     set(BVH_VARIANT_OPTIMISATION "")
 endif()
