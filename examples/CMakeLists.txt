@@ -111,6 +111,13 @@ if(BVH_WITH_TESTS)
     add_example_test(raycast_rejects_instances_of_other_trees
         "-DCOMMAND=$<TARGET_FILE:raycast>|--instances|4|--leaf|1" -DEXPECT_EXIT=2
         "-DEXPECT_OUTPUT=--instances runs the default tree only")
+    if(BVH_EXAMPLES_FEW_CONFIGS)
+        add_example_test(raycast_rejects_split_not_compiled_in
+            "-DCOMMAND=$<TARGET_FILE:raycast>|--split|sweep" -DEXPECT_EXIT=2
+            "-DEXPECT_OUTPUT=--split: 'sweep' is not compiled into this build")
+        add_example_test(raycast_rejects_leaf_not_compiled_in
+            "-DCOMMAND=$<TARGET_FILE:raycast>|--leaf|16" -DEXPECT_EXIT=2 "-DEXPECT_OUTPUT=--leaf: '16' is not one of 1, 4")
+    endif()
     add_example_test(bvh_view_writes_boxes_and_rays
         "-DCOMMAND=$<TARGET_FILE:bvh_view>|${scenes}/tetrahedra.off|--depth|0..2|--rays|3|--out|${out}/view"
         -DOFF=${out}/view-boxes.off "-DEXPECT_OUTPUT=[1-9][0-9]* boxes of depth 0\\.\\.2.*9 rays")

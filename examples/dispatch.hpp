@@ -18,6 +18,10 @@ enum class ScalarChoice { single, dual };
 
 /// "midpoint", "median", "sah" (binned, 16 bins) or "sweep" (exact SAH).
 inline SplitChoice parse_split(const std::string& name) {
+#ifdef BVH_EXAMPLES_FEW_CONFIGS
+    if (name == "midpoint" || name == "sweep")
+        throw UsageError("--split: '" + name + "' is not compiled into this build (median, sah)");
+#endif
     if (name == "midpoint") return SplitChoice::midpoint;
     if (name == "median") return SplitChoice::median;
     if (name == "sah") return SplitChoice::sah;
