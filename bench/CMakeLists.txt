@@ -4,8 +4,8 @@ find_package(benchmark REQUIRED)
 find_package(embree 3 QUIET)
 
 option(BVH_BENCH_NATIVE "Compile the benchmark (only) with -march=native" ON)
-# CI compiles the tools at -O1 only to check that they build (they are not run there): a third
-# of the Release stage's compiling otherwise. Figures from such a build mean nothing.
+# CI compiles the tools at -O1 only to check that they build (they are not run there): about a
+# quarter of the Release stage's compiling otherwise. Figures from such a build mean nothing.
 set(BVH_BENCH_OPTIMISATION "" CACHE STRING "Optimisation flag added to the bench tools' build type's (CI: -O1)")
 
 add_executable(bvh_bench main.cpp harness.cpp configs_float.cpp configs_double.cpp embree.cpp)

@@ -4,6 +4,7 @@
 /// instances, once per run, so the hot loops see one concrete type and no virtual calls.
 
 #include <cstddef>
+#include <initializer_list>
 #include <string>
 #include <utility>
 
@@ -16,19 +17,6 @@ namespace examples {
 enum class SplitChoice { midpoint, median, sah, sweep };
 enum class ScalarChoice { single, dual };
 
-/// "midpoint", "median", "sah" (binned, 16 bins) or "sweep" (exact SAH).
-inline SplitChoice parse_split(const std::string& name) {
-#ifdef BVH_EXAMPLES_FEW_CONFIGS
-    if (name == "midpoint" || name == "sweep")
-        throw UsageError("--split: '" + name + "' is not compiled into this build (median, sah)");
-#endif
-    if (name == "midpoint") return SplitChoice::midpoint;
-    if (name == "median") return SplitChoice::median;
-    if (name == "sah") return SplitChoice::sah;
-    if (name == "sweep") return SplitChoice::sweep;
-    throw UsageError("--split: unknown policy '" + name + "' (midpoint, median, sah, sweep)");
-}
-
 inline const char* to_string(SplitChoice split) {
     switch (split) {
         case SplitChoice::midpoint: return "midpoint";
@@ -39,16 +27,35 @@ inline const char* to_string(SplitChoice split) {
     return "?";
 }
 
+// BVH_EXAMPLES_FEW_CONFIGS (CMake option of the same name, for CI's sanitizer build): only the
+// trees the end-to-end tests run (median and binned SAH, leaf 1 and 4), a fifth of the
+// compiling; other choices are usage errors.
+
+/// Whether the trees of `split` are compiled into this build.
+constexpr bool compiled_in([[maybe_unused]] SplitChoice split) {
+#ifdef BVH_EXAMPLES_FEW_CONFIGS
+    return split == SplitChoice::median || split == SplitChoice::sah;
+#else
+    return true;
+#endif
+}
+
+/// "midpoint", "median", "sah" (binned, 16 bins) or "sweep" (exact SAH).
+inline SplitChoice parse_split(const std::string& name) {
+    for (SplitChoice split : {SplitChoice::midpoint, SplitChoice::median, SplitChoice::sah, SplitChoice::sweep}) {
+        if (name != to_string(split)) continue;
+        if (!compiled_in(split)) throw UsageError("--split: '" + name + "' is not compiled into this build");
+        return split;
+    }
+    throw UsageError("--split: unknown policy '" + name + "' (midpoint, median, sah, sweep)");
+}
+
 /// "float" or "double".
 inline ScalarChoice parse_scalar(const std::string& name) {
     if (name == "float") return ScalarChoice::single;
     if (name == "double") return ScalarChoice::dual;
     throw UsageError("--scalar: unknown type '" + name + "' (float, double)");
 }
-
-// BVH_EXAMPLES_FEW_CONFIGS (CMake option of the same name, for CI's sanitizer build): only the
-// trees the end-to-end tests run (median and binned SAH, leaf 1 and 4), a fifth of the
-// compiling; other choices are usage errors.
 
 /// The leaf sizes compiled in.
 #ifdef BVH_EXAMPLES_FEW_CONFIGS
