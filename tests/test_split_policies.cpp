@@ -2,6 +2,7 @@
 // reference: the binned SAH must pick the cheapest of its bin planes, with twice the bins on
 // large nodes.
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -129,5 +130,49 @@ TEST_CASE("binned SAH keeps every bin index in range when centroids lie outside 
         REQUIRE(split.has_value());
         CHECK(split->left_count > 0);
         CHECK(split->left_count < size);
+    }
+}
+
+TEST_CASE("full-sweep SAH takes the cheapest cut between centroid-sorted neighbours at every node size",
+          "[policy][sweep]") {
+    // Sizes on both sides of each of the sweep's paths: two primitives, the stack sorts of 8, 16
+    // and 32, and the general one.
+    const bvh::BuildOptions options;
+    for (const std::size_t n : {2, 3, 5, 8, 9, 16, 17, 32, 33, 100}) {
+        for (std::uint32_t seed = 1; seed <= 8; ++seed) {
+            CAPTURE(n, seed);
+            std::vector<Ref> refs = refs_of(bvh_support::random_soup<float>(n, seed, 1.0, 0.4));
+            bvh::Aabb<float> bounds, centroids;
+            for (const Ref& ref : refs) bounds.extend(ref.bounds), centroids.extend(ref.centroid);
+            double expected = std::numeric_limits<double>::infinity();
+            for (int axis = 0; axis < 3; ++axis) {
+                std::vector<Ref> sorted = refs;
+                std::stable_sort(sorted.begin(), sorted.end(),
+                                 [&](const Ref& a, const Ref& b) { return a.centroid[axis] < b.centroid[axis]; });
+                for (std::size_t cut = 1; cut < n; ++cut) {
+                    std::vector<bvh::Aabb<float>> left, right;
+                    for (std::size_t i = 0; i < n; ++i) (i < cut ? left : right).push_back(sorted[i].bounds);
+                    expected = std::min(expected, weighted_cost(left, right));
+                }
+            }
+            // One primitive per leaf (as instances have): every node must split.
+            bvh::SplitTask<float> task{refs.data(), refs.data() + n, bounds, centroids, 0, 1, options, 1};
+            const auto split = bvh::SweepSahSplit{}(task);
+            REQUIRE(split);
+            REQUIRE(split->left_count > 0);
+            REQUIRE(split->left_count < n);
+            std::vector<bvh::Aabb<float>> left, right;
+            float left_most = -std::numeric_limits<float>::infinity(),
+                  right_least = std::numeric_limits<float>::infinity();
+            for (std::size_t i = 0; i < n; ++i) {
+                (i < split->left_count ? left : right).push_back(refs[i].bounds);
+                float& side = i < split->left_count ? left_most : right_least;
+                side = i < split->left_count ? std::max(side, refs[i].centroid[split->axis])
+                                             : std::min(side, refs[i].centroid[split->axis]);
+            }
+            CHECK(weighted_cost(left, right) == Approx(expected).epsilon(1e-6));
+            // The references were put in order along the split's axis.
+            CHECK(left_most <= right_least);
+        }
     }
 }

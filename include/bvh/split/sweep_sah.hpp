@@ -70,8 +70,31 @@ private:
     /// The same split as the general path (same order, same ties), for n <= small_size.
     template <class T>
     static std::optional<Split<T>> split_small(SplitTask<T>& task, const SahNode<T>& sah) {
+        // The rank sort's loops run over the whole capacity, so a node of a few primitives (most
+        // nodes of a tree of one primitive per leaf) counts over 8 lanes, not 16 or 32.
+        if (task.size() == 2) return split_pair(task, sah);
+        if (task.size() <= small_size / 4) return split_small<small_size / 4>(task, sah);
         return task.size() <= small_size / 2 ? split_small<small_size / 2>(task, sah)
                                              : split_small<small_size>(task, sah);
+    }
+
+    /// The sweep's split of two primitives, without its sorts: every axis of positive centroid
+    /// extent offers the one cut at the same cost (a sum of two areas, which commutes), and the
+    /// sweep keeps the first such axis. Trees of one primitive per leaf (instances) have a
+    /// node of two for every other leaf.
+    template <class T>
+    static std::optional<Split<T>> split_pair(SplitTask<T>& task, const SahNode<T>& sah) {
+        const Vec3<T> extent = task.centroid_bounds.extent();
+        int axis = 0;
+        while (axis < 3 && !(extent[axis] > 0)) ++axis;
+        if (axis == 3) return std::nullopt;
+        const double weighted =
+            sah.half_area(task.begin[0].bounds) * sah.blocks(1) + sah.half_area(task.begin[1].bounds) * sah.blocks(1);
+        if (!(weighted < detail::SweepBest{}.weighted) || sah.prefers_leaf(task, sah.split_cost(weighted)))
+            return std::nullopt;
+        if (detail::sortable_bits(task.begin[1].centroid[axis]) < detail::sortable_bits(task.begin[0].centroid[axis]))
+            std::swap(task.begin[0], task.begin[1]);
+        return Split<T>{axis, task.begin[1].centroid[axis], 1};
     }
 
     /// The sorts (by rank, see BuildSet::rank_sort) and sweeps run in the build's kernel set.
