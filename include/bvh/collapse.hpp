@@ -117,13 +117,19 @@ private:
         const Costs& right = cost_[node.index + 1];
         Costs spread{};  // spread[j - 1]: both children within j slots, j >= 2
         std::array<std::uint8_t, lanes> split{};
+        // Selects, not branches: which k wins depends on the data, and the branches' misses made
+        // the grouping a tenth of a top-level build's time (perf, 10,000 instances).
         for (std::size_t j = 2; j <= lanes; ++j) {
             float best = std::numeric_limits<float>::infinity();
+            std::uint8_t best_k = 0;
             for (std::size_t k = 1; k < j; ++k) {
                 const float v = left[k - 1] + right[j - k - 1];
-                if (v < best) best = v, split[j - 1] = std::uint8_t(k);
+                const bool better = v < best;
+                best = better ? v : best;
+                best_k = better ? std::uint8_t(k) : best_k;
             }
             spread[j - 1] = best;
+            split[j - 1] = best_k;
         }
         c[0] = float(node_cost_ * area) + spread[lanes - 1];  // a wide node of its own
         choice_[n][0] = 0;
