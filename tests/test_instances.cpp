@@ -486,6 +486,30 @@ TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whic
     CHECK(interval_changed == 0);  // t carries over: [tmin, tmax] as given
 }
 
+TEMPLATE_TEST_CASE("instances: the instance's box is the same bit for bit whichever instructions compute it",
+                   "[instances]", float, double) {
+    using T = TestType;
+    // Trees whose root uses 2 to 8 lanes (the unused ones must not count), and a mesh far from
+    // the origin, so that the box's padding matters.
+    std::vector<Tree<T>> trees;
+    trees.emplace_back(bvh_support::icosphere<T>(2, 1.0));
+    trees.emplace_back(bvh_support::random_soup<T>(3, 5, 1.0, 0.3));
+    trees.emplace_back(bvh_support::random_soup<T>(40, 6, 1e5, 0.1));
+    bvh_support::Random random(41);
+    std::size_t boxes = 0, different = 0;
+    for (const Tree<T>& tree : trees)
+        for (int i = 0; i < 300; ++i) {
+            const double spread = i % 3 == 0 ? 1.0 : i % 3 == 1 ? 1e6 : 1e-3;
+            const bvh::Instance<Tree<T>> instance{
+                &tree, random_placement<T>(random, spread, 1e-2, 1e2, i % 7 == 0).transform, std::uint32_t(i)};
+            const bvh::Aabb<T> fast = instance.bounds(), reference = instance.bounds_scalar();
+            ++boxes;
+            different += std::memcmp(&fast, &reference, sizeof fast) != 0;
+        }
+    INFO(boxes << " boxes, " << different << " differ from the one-lane reference");
+    CHECK(different == 0);
+}
+
 TEMPLATE_TEST_CASE(
     "instances: an instance's box holds every transformed triangle and is no looser than the "
     "image of its tree's box",

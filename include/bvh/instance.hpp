@@ -62,12 +62,13 @@ using InstanceWide = std::conditional_t<std::is_same_v<T, float>, double, long d
 /// inverse.
 template <class T>
 const char* transform_problem(const glm::mat<4, 4, T>& m) {
-    // inf * 0 and NaN * 0 are NaN: one test for all 16 entries, no branch per entry.
-    T zero = 0;
+    // inf * 0 and NaN * 0 are NaN: one test for all 16 entries, no branch per entry; four
+    // partial sums, one per row, so that the sums are one vector (the order does not matter).
+    T zero[4] = {};
     for (int c = 0; c < 4; ++c)
-        for (int r = 0; r < 4; ++r) zero += m[c][r] * T(0);
-    if (zero != 0) return "the transform has a non-finite entry";
-    if (m[0][3] != 0 || m[1][3] != 0 || m[2][3] != 0 || m[3][3] != 1)
+        for (int r = 0; r < 4; ++r) zero[r] += m[c][r] * T(0);
+    if ((zero[0] + zero[1]) + (zero[2] + zero[3]) != 0) return "the transform has a non-finite entry";
+    if (int(m[0][3] != 0) | int(m[1][3] != 0) | int(m[2][3] != 0) | int(m[3][3] != 1))
         return "the transform is not affine (its last row must be 0 0 0 1)";
     using W = InstanceWide<T>;
     const W a = m[0][0], b = m[1][0], c = m[2][0], d = m[0][1], e = m[1][1], f = m[2][1], g = m[0][2], h = m[1][2],
@@ -94,13 +95,42 @@ glm::mat<3, 3, InstanceWide<T>> inverse_linear(const glm::mat<4, 4, T>& m) {
     return inv;
 }
 
-/// `x` rounded to T towards -inf (down) or +inf (up).
+/// The bits of x (float or double) as an unsigned integer, and back.
+template <class T>
+using BitsOf = std::conditional_t<sizeof(T) == 4, std::uint32_t, std::uint64_t>;
+template <class T>
+BitsOf<T> bits_of(T x) {
+    static_assert(sizeof(T) == sizeof(BitsOf<T>) && std::numeric_limits<T>::is_iec559, "IEEE float or double");
+    BitsOf<T> bits;
+    std::memcpy(&bits, &x, sizeof bits);
+    return bits;
+}
+template <class T>
+T from_bits(BitsOf<T> bits) {
+    T x;
+    std::memcpy(&x, &bits, sizeof x);
+    return x;
+}
+
+/// The next T above the finite `x`, without branches (x + 0 turns -0 into +0, whose successor
+/// is the smallest subnormal; a negative x's magnitude falls).
+template <class T>
+T next_up(T x) {
+    const BitsOf<T> bits = bits_of(x + T(0));
+    return from_bits<T>(bits + 1 - 2 * BitsOf<T>(x < 0));
+}
+
+/// `x` rounded to T towards -inf (down) or +inf (up); a NaN or infinite x stays so. Without
+/// branches on the value: whether the rounding went the wrong way is a coin toss, and its
+/// mispredictions were a tenth of a top-level build's time (perf, 10,000 instances).
 template <class T, class W>
 T round_outward(W x, bool up) {
-    T r = T(x);
-    if (up ? W(r) < x : W(r) > x)
-        r = std::nextafter(r, up ? std::numeric_limits<T>::infinity() : -std::numeric_limits<T>::infinity());
-    return r;
+    const T r = T(x);
+    if (!(r - r == 0)) return r;
+    const bool wrong_way = up ? W(r) < x : W(r) > x;
+    const T stepped = up ? next_up(r) : -next_up(-r);
+    const BitsOf<T> keep = BitsOf<T>(0) - BitsOf<T>(wrong_way);
+    return from_bits<T>((bits_of(stepped) & keep) | (bits_of(r) & ~keep));
 }
 
 }  // namespace detail
@@ -139,31 +169,9 @@ struct Instance {
     /// boxes, not the tree's one box: a rotated box's box is loose, and the union of its parts'
     /// is tighter (16 rotated bunnies: an eighth fewer instance visits per ray). Throws
     /// std::invalid_argument for a null or empty tree or a bad transform (see above).
-    Aabb<Scalar> bounds() const {
-        if (const char* problem = detail::transform_problem(transform)) detail::throw_error(std::invalid_argument(problem));
-        if (!tree) detail::throw_error(std::invalid_argument("the instance has no tree"));
-        const Aabb<Scalar> local = tree->bounds();
-        if (local.empty()) detail::throw_error(std::invalid_argument("the instance's tree is empty"));
-        const auto& nodes = tree->traversal_nodes();
-        // A layout in a scaled frame (scenes of extreme size) has its boxes in that frame: use the
-        // tree's box, which is in the scene's.
-        const Scalar whole[6][1] = {{local.min.x}, {local.max.x}, {local.min.y},
-                                    {local.max.y}, {local.min.z}, {local.max.z}};
-        if (tree->frame_exponent() != 0 || nodes.empty() || !nodes[0].used(0)) return transformed<Wide>(whole);
-        const auto& root = nodes[0];
-        using Node = std::remove_reference_t<decltype(root)>;
-        // The node begins with its six planes, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z (wide_node.hpp).
-        static_assert(Node::plane_offset(2, true) == 5 * sizeof root.lo_x, "the planes are the node's first bytes");
-        Scalar planes[6][Node::lanes];
-        std::memcpy(planes, static_cast<const void*>(&root), sizeof planes);
-        // The children in double for both scalars (eight boxes in long double cost a double tree
-        // 3.6 times the top-level build); the padding covers double's rounding as it covers
-        // Wide's. Where double overflows, the one box in long double decides.
-        const Aabb<Scalar> box = transformed<double>(planes);
-        if constexpr (!std::is_same_v<Wide, double>)
-            if (!is_finite(box.min) || !is_finite(box.max)) return transformed<Wide>(whole);
-        return box;
-    }
+    Aabb<Scalar> bounds() const { return bounds_using(true); }
+    /// bounds() one lane at a time: the reference that the vector version matches bit for bit.
+    Aabb<Scalar> bounds_scalar() const { return bounds_using(false); }
     /// The image of the centre of the bottom tree's box: where the instance is, for the builder
     /// to sort and bin instances by (a quarter of the work of one transformed box). Near the
     /// centre of bounds(), though not always inside it: the union of the children's images
@@ -233,6 +241,38 @@ struct Instance {
     bool any_hit(const Ray<Scalar>& ray) const { return tree->any_hit(to_object(ray)); }
 
 private:
+    /// bounds(), with the eight-lane kernel where compiled in when `vector`.
+    Aabb<Scalar> bounds_using([[maybe_unused]] bool vector) const {
+        if (const char* problem = detail::transform_problem(transform))
+            detail::throw_error(std::invalid_argument(problem));
+        if (!tree) detail::throw_error(std::invalid_argument("the instance has no tree"));
+        const Aabb<Scalar> local = tree->bounds();
+        if (local.empty()) detail::throw_error(std::invalid_argument("the instance's tree is empty"));
+        const auto& nodes = tree->traversal_nodes();
+        // A layout in a scaled frame (scenes of extreme size) has its boxes in that frame: use the
+        // tree's box, which is in the scene's.
+        const Scalar whole[6][1] = {{local.min.x}, {local.max.x}, {local.min.y},
+                                    {local.max.y}, {local.min.z}, {local.max.z}};
+        if (tree->frame_exponent() != 0 || nodes.empty() || !nodes[0].used(0)) return transformed<Wide>(whole);
+        const auto& root = nodes[0];
+        using Node = std::remove_reference_t<decltype(root)>;
+        // The node begins with its six planes, lo_x, hi_x, lo_y, hi_y, lo_z, hi_z (wide_node.hpp).
+        static_assert(Node::plane_offset(2, true) == 5 * sizeof root.lo_x, "the planes are the node's first bytes");
+        Scalar planes[6][Node::lanes];
+        std::memcpy(planes, static_cast<const void*>(&root), sizeof planes);
+        // The children in double for both scalars (eight boxes in long double cost a double tree
+        // 3.6 times the top-level build); the padding covers double's rounding as it covers
+        // Wide's. Where double overflows, the one box in long double decides.
+#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+        if constexpr (std::is_same_v<Scalar, float> && Node::lanes == 8)
+            if (vector) return transformed_avx(planes);
+#endif
+        const Aabb<Scalar> box = transformed<double>(planes);
+        if constexpr (!std::is_same_v<Wide, double>)
+            if (!is_finite(box.min) || !is_finite(box.max)) return transformed<Wide>(whole);
+        return box;
+    }
+
     /// The box of the images of the N boxes whose planes are planes[2 axis][k] (min) and
     /// planes[2 axis + 1][k] (max), as a wide node stores them (see bounds()); an empty box
     /// (min > max: an unused lane) counts as box 0.
@@ -244,38 +284,55 @@ private:
         // range a rounding errs by up to half the smallest subnormal instead: 16 of those too.
         constexpr W pad = 16 * std::numeric_limits<W>::epsilon();
         constexpr W tiny = 16 * std::numeric_limits<W>::denorm_min();
+        static_assert((N & (N - 1)) == 0, "the pairwise min and max need a power of two");
         W c[3][N], h[3][N];
-        for (int a = 0; a < 3; ++a)
+        for (int a = 0; a < 3; ++a) {
+            const Scalar lo0 = planes[2 * a][0], hi0 = planes[2 * a + 1][0];
             for (std::size_t k = 0; k < N; ++k) {
                 const Scalar lo = planes[2 * a][k], hi = planes[2 * a + 1][k];
-                const Scalar lo0 = planes[2 * a][0], hi0 = planes[2 * a + 1][0];
                 const bool used = lo <= hi;
                 const W low = W(used ? lo : lo0), high = W(used ? hi : hi0);
                 c[a][k] = (low + high) / 2;
                 h[a][k] = (high - low) / 2;
             }
+        }
         Aabb<Scalar> box;
         for (int r = 0; r < 3; ++r) {
             const W m0 = W(transform[0][r]), m1 = W(transform[1][r]), m2 = W(transform[2][r]);
             const W b = W(transform[3][r]);
             W lower[N], upper[N];
+            // A side that overflowed W is infinite or NaN (inf - inf); x - x is NaN then, and
+            // the sum of them makes the whole box NaN, for the caller to redo in a wider type
+            // (or reject), where std::min would skip a NaN.
+            W not_finite = 0;
+            // Each product rounded on its own (opaque; x87's long double has no fused form), so
+            // that the vector version computes the same box under any -ffp-contract.
+            const auto product = [](W x, W y) {
+                if constexpr (std::is_same_v<W, long double>)
+                    return x * y;
+                else
+                    return opaque(x * y);
+            };
             for (std::size_t k = 0; k < N; ++k) {
-                const W t0 = m0 * c[0][k], t1 = m1 * c[1][k], t2 = m2 * c[2][k];
+                const W t0 = product(m0, c[0][k]), t1 = product(m1, c[1][k]), t2 = product(m2, c[2][k]);
                 const W centre = b + t0 + t1 + t2;
-                const W radius = std::abs(m0) * h[0][k] + std::abs(m1) * h[1][k] + std::abs(m2) * h[2][k];
+                const W radius =
+                    product(std::abs(m0), h[0][k]) + product(std::abs(m1), h[1][k]) + product(std::abs(m2), h[2][k]);
                 const W magnitude = std::abs(b) + std::abs(t0) + std::abs(t1) + std::abs(t2) + radius;
-                lower[k] = centre - radius - (pad * magnitude + tiny);
-                upper[k] = centre + radius + (pad * magnitude + tiny);
+                const W slack = product(pad, magnitude) + tiny;
+                lower[k] = centre - radius - slack;
+                upper[k] = centre + radius + slack;
+                not_finite += (lower[k] - lower[k]) + (upper[k] - upper[k]);
             }
-            // A side that overflowed W (inf - inf) is NaN, which std::min would skip: the whole
-            // box is NaN then, for the caller to redo in a wider type (or reject).
-            bool numbers = true;
-            W lowest = lower[0], highest = upper[0];
-            for (std::size_t k = 0; k < N; ++k) {
-                numbers = numbers && lower[k] == lower[k] && upper[k] == upper[k];
-                lowest = std::min(lowest, lower[k]), highest = std::max(highest, upper[k]);
-            }
-            if (!numbers) lowest = highest = std::numeric_limits<W>::quiet_NaN();
+            // Pairwise, in the order and with the ties (the second of equals, as minpd and
+            // maxpd take it: -0 or +0) of transformed_avx's reduction.
+            for (std::size_t width = N / 2; width > 0; width /= 2)
+                for (std::size_t k = 0; k < width; ++k) {
+                    lower[k] = lower[k] < lower[k + width] ? lower[k] : lower[k + width];
+                    upper[k] = upper[k] > upper[k + width] ? upper[k] : upper[k + width];
+                }
+            const W lowest = not_finite == 0 ? lower[0] : std::numeric_limits<W>::quiet_NaN();
+            const W highest = not_finite == 0 ? upper[0] : std::numeric_limits<W>::quiet_NaN();
             box.min[r] = detail::round_outward<Scalar>(lowest, false);
             box.max[r] = detail::round_outward<Scalar>(highest, true);
         }
@@ -283,6 +340,61 @@ private:
     }
 
 #if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+    /// transformed<double>() of a float node's eight boxes, four per register, with the same
+    /// operations in the same order (a tenth of a top-level build went to the scalar loops, which g++
+    /// does not vectorise: its float compares may trap). Double does not overflow here.
+    Aabb<float> transformed_avx(const float (&planes)[6][8]) const {
+        constexpr double pad = 16 * std::numeric_limits<double>::epsilon();
+        constexpr double tiny = 16 * std::numeric_limits<double>::denorm_min();
+        const __m256d half = _mm256_set1_pd(0.5), sign = _mm256_set1_pd(-0.0);
+        __m256d c[3][2], h[3][2];
+        for (int a = 0; a < 3; ++a) {
+            const __m256 lo = _mm256_loadu_ps(planes[2 * a]), hi = _mm256_loadu_ps(planes[2 * a + 1]);
+            const __m256 used = _mm256_cmp_ps(lo, hi, _CMP_LE_OQ);
+            const __m256 low = _mm256_blendv_ps(_mm256_set1_ps(planes[2 * a][0]), lo, used);
+            const __m256 high = _mm256_blendv_ps(_mm256_set1_ps(planes[2 * a + 1][0]), hi, used);
+            const __m256d lows[2] = {_mm256_cvtps_pd(_mm256_castps256_ps128(low)),
+                                     _mm256_cvtps_pd(_mm256_extractf128_ps(low, 1))};
+            const __m256d highs[2] = {_mm256_cvtps_pd(_mm256_castps256_ps128(high)),
+                                      _mm256_cvtps_pd(_mm256_extractf128_ps(high, 1))};
+            for (int j = 0; j < 2; ++j) {  // x / 2 and x * 0.5 round alike
+                c[a][j] = _mm256_mul_pd(_mm256_add_pd(lows[j], highs[j]), half);
+                h[a][j] = _mm256_mul_pd(_mm256_sub_pd(highs[j], lows[j]), half);
+            }
+        }
+        Aabb<float> box;
+        for (int r = 0; r < 3; ++r) {
+            const __m256d m0 = _mm256_set1_pd(double(transform[0][r])), m1 = _mm256_set1_pd(double(transform[1][r]));
+            const __m256d m2 = _mm256_set1_pd(double(transform[2][r])), b = _mm256_set1_pd(double(transform[3][r]));
+            const auto abs = [&](__m256d x) { return _mm256_andnot_pd(sign, x); };
+            __m256d lower[2], upper[2], not_finite = _mm256_setzero_pd();
+            for (int j = 0; j < 2; ++j) {
+                const auto product = [](__m256d x, __m256d y) { return opaque(_mm256_mul_pd(x, y)); };
+                const __m256d t0 = product(m0, c[0][j]), t1 = product(m1, c[1][j]), t2 = product(m2, c[2][j]);
+                const __m256d centre = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(b, t0), t1), t2);
+                const __m256d radius = _mm256_add_pd(
+                    _mm256_add_pd(product(abs(m0), h[0][j]), product(abs(m1), h[1][j])), product(abs(m2), h[2][j]));
+                const __m256d magnitude = _mm256_add_pd(
+                    _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(abs(b), abs(t0)), abs(t1)), abs(t2)), radius);
+                const __m256d slack = _mm256_add_pd(product(_mm256_set1_pd(pad), magnitude), _mm256_set1_pd(tiny));
+                lower[j] = _mm256_sub_pd(_mm256_sub_pd(centre, radius), slack);
+                upper[j] = _mm256_add_pd(_mm256_add_pd(centre, radius), slack);
+                not_finite = _mm256_add_pd(
+                    not_finite, _mm256_add_pd(_mm256_sub_pd(lower[j], lower[j]), _mm256_sub_pd(upper[j], upper[j])));
+            }
+            __m256d lowest = _mm256_min_pd(lower[0], lower[1]), highest = _mm256_max_pd(upper[0], upper[1]);
+            lowest = _mm256_min_pd(lowest, _mm256_permute2f128_pd(lowest, lowest, 1));
+            highest = _mm256_max_pd(highest, _mm256_permute2f128_pd(highest, highest, 1));
+            lowest = _mm256_min_pd(lowest, _mm256_permute_pd(lowest, 5));
+            highest = _mm256_max_pd(highest, _mm256_permute_pd(highest, 5));
+            const bool numbers = _mm256_movemask_pd(_mm256_cmp_pd(not_finite, _mm256_setzero_pd(), _CMP_NEQ_UQ)) == 0;
+            const double nan = std::numeric_limits<double>::quiet_NaN();
+            box.min[r] = detail::round_outward<float>(numbers ? _mm256_cvtsd_f64(lowest) : nan, false);
+            box.max[r] = detail::round_outward<float>(numbers ? _mm256_cvtsd_f64(highest) : nan, true);
+        }
+        return box;
+    }
+
     /// to_object with the rows of the inverse as the lanes of one register: origin and direction
     /// each take three broadcasts, three products and two sums. Lane 3 carries junk that no store
     /// keeps; the last column is loaded masked, so nothing past `inverse` is read.
