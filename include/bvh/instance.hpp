@@ -122,7 +122,7 @@ T next_up(T x) {
 
 /// `x` rounded to T towards -inf (down) or +inf (up); a NaN or infinite x stays so. Without
 /// branches on the value: whether the rounding went the wrong way is a coin toss, and its
-/// mispredictions were a tenth of a top-level build's time (perf, 10,000 instances).
+/// mispredictions cost about 8 % of a top-level build's time (perf, 10,000 instances).
 template <class T, class W>
 T round_outward(W x, bool up) {
     const T r = T(x);
@@ -341,8 +341,9 @@ private:
 
 #if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
     /// transformed<double>() of a float node's eight boxes, four per register, with the same
-    /// operations in the same order (a tenth of a top-level build went to the scalar loops, which g++
-    /// does not vectorise: its float compares may trap). Double does not overflow here.
+    /// operations in the same order. g++ does not vectorise the scalar loops (their float
+    /// compares may trap), which were a tenth of a top-level build's instructions. Products
+    /// of floats do not overflow double, so the wider fallback is never needed here.
     Aabb<float> transformed_avx(const float (&planes)[6][8]) const {
         constexpr double pad = 16 * std::numeric_limits<double>::epsilon();
         constexpr double tiny = 16 * std::numeric_limits<double>::denorm_min();
