@@ -17,6 +17,7 @@
 #include <utility>
 #include <vector>
 
+#include "bvh_support/robust_scenes.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -257,7 +258,7 @@ TEMPLATE_TEST_CASE(
         world.add(0, beside);
         const Top<T> top(world.instances);
         REQUIRE(top.size() == 2);
-        report<T>(name, judge_rays(world, top, test_rays(top.bounds(), 3000, 11), 64));
+        report<T>(name, judge_rays(world, top, test_rays(top.bounds(), bvh_support::effort(3000), 11), 64));
     }
 }
 
@@ -269,7 +270,8 @@ TEMPLATE_TEST_CASE("instances: many instances of two meshes with random transfor
     for (std::uint32_t i = 0; i < 150; ++i) world.add(i % 2, random_placement<T>(random, 12, 0.3, 1.5, i % 3 == 0));
     const Top<T> top(world.instances);
     test::check_invariants(top, world.instances);
-    report<T>("150 random instances", judge_rays(world, top, test_rays(top.bounds(), 3000, 5), 64));
+    report<T>("150 random instances",
+              judge_rays(world, top, test_rays(top.bounds(), bvh_support::effort(3000), 5), 64));
 
     // Region queries report the instances whose world box overlaps the region; every world box
     // holds its instance's transformed triangles (so no instance with a triangle in the
@@ -486,11 +488,14 @@ TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whic
     CHECK(interval_changed == 0);  // t carries over: [tmin, tmax] as given
 }
 
-TEMPLATE_TEST_CASE("instances: the instance's box is the same bit for bit whichever instructions compute it",
-                   "[instances]", float, double) {
-    using T = TestType;
-    // Trees whose root uses 2 to 8 lanes (the unused ones must not count), and a mesh far from
-    // the origin, so that the box's padding matters.
+#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+// Only float instances over 8-wide trees have a vector kernel for their box, where the flags
+// compile AVX2 in (elsewhere bounds() is bounds_scalar()).
+TEST_CASE("instances: the instance's box is the same bit for bit whichever instructions compute it",
+          "[instances]") {
+    using T = float;
+    // Trees whose root uses 2 to 8 lanes (the unused ones must not count), of unit and of 1e5
+    // size, placed near the origin, 1e6 away and scaled from 1e-2 to 1e2.
     std::vector<Tree<T>> trees;
     trees.emplace_back(bvh_support::icosphere<T>(2, 1.0));
     trees.emplace_back(bvh_support::random_soup<T>(3, 5, 1.0, 0.3));
@@ -509,6 +514,7 @@ TEMPLATE_TEST_CASE("instances: the instance's box is the same bit for bit whiche
     INFO(boxes << " boxes, " << different << " differ from the one-lane reference");
     CHECK(different == 0);
 }
+#endif
 
 TEMPLATE_TEST_CASE(
     "instances: an instance's box holds every transformed triangle and is no looser than the "

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <limits>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "test_support.hpp"
@@ -136,43 +137,76 @@ TEST_CASE("binned SAH keeps every bin index in range when centroids lie outside 
 TEST_CASE("full-sweep SAH takes the cheapest cut between centroid-sorted neighbours at every node size",
           "[policy][sweep]") {
     // Sizes on both sides of each of the sweep's paths: two primitives, the stack sorts of 8, 16
-    // and 32, and the general one.
-    const bvh::BuildOptions options;
-    for (const std::size_t n : {2, 3, 5, 8, 9, 16, 17, 32, 33, 100}) {
-        for (std::uint32_t seed = 1; seed <= 8; ++seed) {
-            CAPTURE(n, seed);
-            std::vector<Ref> refs = refs_of(bvh_support::random_soup<float>(n, seed, 1.0, 0.4));
-            bvh::Aabb<float> bounds, centroids;
-            for (const Ref& ref : refs) bounds.extend(ref.bounds), centroids.extend(ref.centroid);
-            double expected = std::numeric_limits<double>::infinity();
-            for (int axis = 0; axis < 3; ++axis) {
-                std::vector<Ref> sorted = refs;
-                std::stable_sort(sorted.begin(), sorted.end(),
-                                 [&](const Ref& a, const Ref& b) { return a.centroid[axis] < b.centroid[axis]; });
-                for (std::size_t cut = 1; cut < n; ++cut) {
-                    std::vector<bvh::Aabb<float>> left, right;
-                    for (std::size_t i = 0; i < n; ++i) (i < cut ? left : right).push_back(sorted[i].bounds);
-                    expected = std::min(expected, weighted_cost(left, right));
+    // and 32, and the general one. Leaves of one primitive (as instances have: every node must
+    // split) and of up to 4 (a leaf where it is cheaper than the best cut), at the default
+    // costs and at a cheaper traversal, under which a pair is not certain to be a leaf.
+    std::size_t leaves = 0, splits_below_max_leaf = 0;
+    for (const auto& [max_leaf, traversal_cost] :
+         {std::pair{std::size_t(1), 2.0}, {std::size_t(4), 2.0}, {std::size_t(4), 1.0}}) {
+        bvh::BuildOptions options;
+        options.traversal_cost = traversal_cost;
+        for (const std::size_t n : {2, 3, 4, 5, 8, 9, 16, 17, 32, 33, 100}) {
+            for (std::uint32_t seed = 1; seed <= 12; ++seed) {
+                CAPTURE(max_leaf, traversal_cost, n, seed);
+                // Wide triangles, so that the boxes overlap and leaves of 2 to 4 win sometimes; and
+                // pairs of one triangle and its copy moved a little, which a leaf always beats.
+                std::vector<bvh::Triangle<float>> triangles =
+                    bvh_support::random_soup<float>(n, seed, 1.0, n <= 4 ? 1.5 : 0.4);
+                if (n == 2 && seed % 2 == 0) {
+                    const bvh::Vec3<float> step(1e-3f, 2e-3f, 0.0f);
+                    triangles[1] = {triangles[0].p0 + step, triangles[0].p1 + step, triangles[0].p2 + step};
                 }
+                std::vector<Ref> refs = refs_of(triangles);
+                bvh::Aabb<float> bounds, centroids;
+                for (const Ref& ref : refs) bounds.extend(ref.bounds), centroids.extend(ref.centroid);
+                double expected = std::numeric_limits<double>::infinity();
+                int first_axis = -1;  // of positive centroid extent
+                for (int axis = 0; axis < 3; ++axis) {
+                    if (!(centroids.max[axis] > centroids.min[axis])) continue;
+                    if (first_axis < 0) first_axis = axis;
+                    std::vector<Ref> sorted = refs;
+                    std::stable_sort(sorted.begin(), sorted.end(),
+                                     [&](const Ref& a, const Ref& b) { return a.centroid[axis] < b.centroid[axis]; });
+                    for (std::size_t cut = 1; cut < n; ++cut) {
+                        std::vector<bvh::Aabb<float>> left, right;
+                        for (std::size_t i = 0; i < n; ++i) (i < cut ? left : right).push_back(sorted[i].bounds);
+                        expected = std::min(expected, weighted_cost(left, right));
+                    }
+                }
+                // The SAH with the options' costs: a leaf of n against the best cut.
+                const double split_cost =
+                    options.traversal_cost + options.intersection_cost * expected / half_area_of({bounds});
+                const double leaf_cost = options.intersection_cost * double(n);
+                bvh::SplitTask<float> task{refs.data(), refs.data() + n, bounds, centroids, 0, max_leaf, options, 1};
+                const auto split = bvh::SweepSahSplit{}(task);
+                if (n <= max_leaf && std::abs(split_cost - leaf_cost) > 1e-6 * leaf_cost) {
+                    CHECK(bool(split) == (split_cost < leaf_cost));
+                    leaves += !split;
+                    splits_below_max_leaf += bool(split);
+                }
+                if (!split) continue;
+                REQUIRE(split->left_count > 0);
+                REQUIRE(split->left_count < n);
+                if (n == 2) CHECK(split->axis == first_axis);  // equal costs on every axis: the first wins
+                std::vector<bvh::Aabb<float>> left, right;
+                float left_most = -std::numeric_limits<float>::infinity();
+                float right_least = std::numeric_limits<float>::infinity();
+                for (std::size_t i = 0; i < n; ++i) {
+                    const bool is_left = i < split->left_count;
+                    (is_left ? left : right).push_back(refs[i].bounds);
+                    const float c = refs[i].centroid[split->axis];
+                    if (is_left)
+                        left_most = std::max(left_most, c);
+                    else
+                        right_least = std::min(right_least, c);
+                }
+                CHECK(weighted_cost(left, right) == Approx(expected).epsilon(1e-6));
+                // The references were put in order along the split's axis.
+                CHECK(left_most <= right_least);
             }
-            // One primitive per leaf (as instances have): every node must split.
-            bvh::SplitTask<float> task{refs.data(), refs.data() + n, bounds, centroids, 0, 1, options, 1};
-            const auto split = bvh::SweepSahSplit{}(task);
-            REQUIRE(split);
-            REQUIRE(split->left_count > 0);
-            REQUIRE(split->left_count < n);
-            std::vector<bvh::Aabb<float>> left, right;
-            float left_most = -std::numeric_limits<float>::infinity(),
-                  right_least = std::numeric_limits<float>::infinity();
-            for (std::size_t i = 0; i < n; ++i) {
-                (i < split->left_count ? left : right).push_back(refs[i].bounds);
-                float& side = i < split->left_count ? left_most : right_least;
-                side = i < split->left_count ? std::max(side, refs[i].centroid[split->axis])
-                                             : std::min(side, refs[i].centroid[split->axis]);
-            }
-            CHECK(weighted_cost(left, right) == Approx(expected).epsilon(1e-6));
-            // The references were put in order along the split's axis.
-            CHECK(left_most <= right_least);
         }
     }
+    // Otherwise the leaf check above could not fail either way.
+    CHECK(leaves > 0);
+    CHECK(splits_below_max_leaf > 0);
 }

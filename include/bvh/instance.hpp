@@ -120,13 +120,14 @@ T next_up(T x) {
     return from_bits<T>(bits + 1 - 2 * BitsOf<T>(x < 0));
 }
 
-/// `x` rounded to T towards -inf (down) or +inf (up); a NaN or infinite x stays so. Without
+/// `x` rounded to T towards -inf (down) or +inf (up); a NaN or infinite x stays so (a finite x
+/// beyond T's range goes to infinity outwards, to T's largest finite value inwards). Without
 /// branches on the value: whether the rounding went the wrong way is a coin toss, and its
 /// mispredictions cost about 8 % of a top-level build's time (perf, 10,000 instances).
 template <class T, class W>
 T round_outward(W x, bool up) {
     const T r = T(x);
-    if (!(r - r == 0)) return r;
+    if (!(x - x == 0)) return r;
     const bool wrong_way = up ? W(r) < x : W(r) > x;
     const T stepped = up ? next_up(r) : -next_up(-r);
     const BitsOf<T> keep = BitsOf<T>(0) - BitsOf<T>(wrong_way);

@@ -88,8 +88,13 @@ private:
         int axis = 0;
         while (axis < 3 && !(extent[axis] > 0)) ++axis;
         if (axis == 3) return std::nullopt;
-        const double weighted =
-            sah.half_area(task.begin[0].bounds) * sah.blocks(1) + sah.half_area(task.begin[1].bounds) * sah.blocks(1);
+        // Each box as the sweep makes it, an empty LaneBox extended (which also drops a NaN).
+        const auto half_area = [&](const PrimitiveRef<T>& ref) {
+            LaneBox<T> box;
+            box.extend(LaneBox<T>(ref.bounds));
+            return sah.half_area(box);
+        };
+        const double weighted = half_area(task.begin[0]) * sah.blocks(1) + half_area(task.begin[1]) * sah.blocks(1);
         if (!(weighted < detail::SweepBest{}.weighted) || sah.prefers_leaf(task, sah.split_cost(weighted)))
             return std::nullopt;
         if (detail::sortable_bits(task.begin[1].centroid[axis]) < detail::sortable_bits(task.begin[0].centroid[axis]))
