@@ -488,12 +488,16 @@ TEMPLATE_TEST_CASE("instances: the object-space ray is the same bit for bit whic
     CHECK(interval_changed == 0);  // t carries over: [tmin, tmax] as given
 }
 
-#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
-// Only float instances over 8-wide trees have a vector kernel for their box, where the flags
-// compile AVX2 in (elsewhere bounds() is bounds_scalar()).
+#if BVH_HAVE_AVX2_KERNELS
+// Only float instances over 8-wide trees have a vector kernel for their box, on CPUs with
+// AVX2 (elsewhere bounds() is bounds_scalar()).
 TEST_CASE("instances: the instance's box is the same bit for bit whichever instructions compute it",
           "[instances]") {
     using T = float;
+    if (!bvh::isa_available(bvh::Isa::avx2)) {
+        WARN("no AVX2 on this CPU: bounds() is bounds_scalar() here");
+        return;
+    }
     // Trees whose root uses 2 to 8 lanes (the unused ones must not count), of unit and of 1e5
     // size, placed near the origin, 1e6 away and scaled from 1e-2 to 1e2.
     std::vector<Tree<T>> trees;

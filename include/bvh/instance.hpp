@@ -27,7 +27,7 @@
 #include "bvh/ray.hpp"
 #include "bvh/vec3.hpp"
 
-#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+#if BVH_HAVE_AVX2_KERNELS
 #include <immintrin.h>
 #elif BVH_BASELINE_LEVEL == BVH_LEVEL_SSE2
 #include <emmintrin.h>
@@ -135,6 +135,86 @@ T round_outward(W x, bool up) {
 }
 
 }  // namespace detail
+}  // namespace bvh
+
+#if BVH_HAVE_AVX2_KERNELS
+BVH_BEGIN_AVX2_TARGET
+namespace bvh::detail::avx2 {
+
+/// x * y rounded on its own (opaque() for a register of this target: see platform.hpp).
+BVH_ALWAYS_INLINE __m256d unfused_product(__m256d x, __m256d y) {
+    __m256d p = _mm256_mul_pd(x, y);
+#if defined(__GNUC__) || defined(__clang__)
+    __asm__("" : "+x"(p));
+#endif
+    return p;
+}
+BVH_ALWAYS_INLINE __m256d magnitude_of(__m256d x) { return _mm256_andnot_pd(_mm256_set1_pd(-0.0), x); }
+
+/// Instance::transformed<double>() of a float node's eight boxes under `transform`, four per
+/// register, with the same operations in the same order; chosen by a CPU check, so that a
+/// program built without -march gets it too. g++ does not vectorise the scalar loops (their
+/// float compares may trap), which were a tenth of a top-level build's instructions.
+/// Products of floats do not overflow double, so the wider fallback is never needed here.
+inline Aabb<float> transformed_boxes(const float (&planes)[6][8], const glm::mat<4, 4, float>& transform) {
+    constexpr double pad = 16 * std::numeric_limits<double>::epsilon();
+    constexpr double tiny = 16 * std::numeric_limits<double>::denorm_min();
+    const __m256d half = _mm256_set1_pd(0.5);
+    __m256d c[3][2], h[3][2];
+    for (int a = 0; a < 3; ++a) {
+        const __m256 lo = _mm256_loadu_ps(planes[2 * a]), hi = _mm256_loadu_ps(planes[2 * a + 1]);
+        const __m256 used = _mm256_cmp_ps(lo, hi, _CMP_LE_OQ);
+        const __m256 low = _mm256_blendv_ps(_mm256_set1_ps(planes[2 * a][0]), lo, used);
+        const __m256 high = _mm256_blendv_ps(_mm256_set1_ps(planes[2 * a + 1][0]), hi, used);
+        const __m256d lows[2] = {_mm256_cvtps_pd(_mm256_castps256_ps128(low)),
+                                 _mm256_cvtps_pd(_mm256_extractf128_ps(low, 1))};
+        const __m256d highs[2] = {_mm256_cvtps_pd(_mm256_castps256_ps128(high)),
+                                  _mm256_cvtps_pd(_mm256_extractf128_ps(high, 1))};
+        for (int j = 0; j < 2; ++j) {  // x / 2 and x * 0.5 round alike
+            c[a][j] = _mm256_mul_pd(_mm256_add_pd(lows[j], highs[j]), half);
+            h[a][j] = _mm256_mul_pd(_mm256_sub_pd(highs[j], lows[j]), half);
+        }
+    }
+    Aabb<float> box;
+    for (int r = 0; r < 3; ++r) {
+        const __m256d m0 = _mm256_set1_pd(double(transform[0][r])), m1 = _mm256_set1_pd(double(transform[1][r]));
+        const __m256d m2 = _mm256_set1_pd(double(transform[2][r])), b = _mm256_set1_pd(double(transform[3][r]));
+        __m256d lower[2], upper[2], not_finite = _mm256_setzero_pd();
+        for (int j = 0; j < 2; ++j) {
+            const __m256d t0 = unfused_product(m0, c[0][j]), t1 = unfused_product(m1, c[1][j]),
+                          t2 = unfused_product(m2, c[2][j]);
+            const __m256d centre = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(b, t0), t1), t2);
+            const __m256d radius = _mm256_add_pd(
+                _mm256_add_pd(unfused_product(magnitude_of(m0), h[0][j]), unfused_product(magnitude_of(m1), h[1][j])),
+                unfused_product(magnitude_of(m2), h[2][j]));
+            const __m256d magnitude = _mm256_add_pd(
+                _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(magnitude_of(b), magnitude_of(t0)), magnitude_of(t1)),
+                              magnitude_of(t2)),
+                radius);
+            const __m256d slack = _mm256_add_pd(unfused_product(_mm256_set1_pd(pad), magnitude), _mm256_set1_pd(tiny));
+            lower[j] = _mm256_sub_pd(_mm256_sub_pd(centre, radius), slack);
+            upper[j] = _mm256_add_pd(_mm256_add_pd(centre, radius), slack);
+            not_finite = _mm256_add_pd(
+                not_finite, _mm256_add_pd(_mm256_sub_pd(lower[j], lower[j]), _mm256_sub_pd(upper[j], upper[j])));
+        }
+        __m256d lowest = _mm256_min_pd(lower[0], lower[1]), highest = _mm256_max_pd(upper[0], upper[1]);
+        lowest = _mm256_min_pd(lowest, _mm256_permute2f128_pd(lowest, lowest, 1));
+        highest = _mm256_max_pd(highest, _mm256_permute2f128_pd(highest, highest, 1));
+        lowest = _mm256_min_pd(lowest, _mm256_permute_pd(lowest, 5));
+        highest = _mm256_max_pd(highest, _mm256_permute_pd(highest, 5));
+        const bool numbers = _mm256_movemask_pd(_mm256_cmp_pd(not_finite, _mm256_setzero_pd(), _CMP_NEQ_UQ)) == 0;
+        const double nan = std::numeric_limits<double>::quiet_NaN();
+        box.min[r] = round_outward<float>(numbers ? _mm256_cvtsd_f64(lowest) : nan, false);
+        box.max[r] = round_outward<float>(numbers ? _mm256_cvtsd_f64(highest) : nan, true);
+    }
+    return box;
+}
+
+}  // namespace bvh::detail::avx2
+BVH_END_AVX2_TARGET
+#endif
+
+namespace bvh {
 
 /// A primitive of a top-level Bvh: the bottom-level tree `tree` (any Bvh whose closest_hit
 /// returns Hit<Scalar>; not owned, it must outlive the top tree and not change while the top
@@ -242,7 +322,8 @@ struct Instance {
     bool any_hit(const Ray<Scalar>& ray) const { return tree->any_hit(to_object(ray)); }
 
 private:
-    /// bounds(), with the eight-lane kernel where compiled in when `vector`.
+    /// bounds(), with the eight-lane kernel when `vector` and the CPU has AVX2 (whatever the
+    /// tree's BuildOptions::isa: both give the same box).
     Aabb<Scalar> bounds_using([[maybe_unused]] bool vector) const {
         if (const char* problem = detail::transform_problem(transform))
             detail::throw_error(std::invalid_argument(problem));
@@ -264,9 +345,9 @@ private:
         // The children in double for both scalars (eight boxes in long double cost a double tree
         // 3.6 times the top-level build); the padding covers double's rounding as it covers
         // Wide's. Where double overflows, the one box in long double decides.
-#if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
+#if BVH_HAVE_AVX2_KERNELS
         if constexpr (std::is_same_v<Scalar, float> && Node::lanes == 8)
-            if (vector) return transformed_avx(planes);
+            if (vector && isa_available(Isa::avx2)) return detail::avx2::transformed_boxes(planes, transform);
 #endif
         const Aabb<Scalar> box = transformed<double>(planes);
         if constexpr (!std::is_same_v<Wide, double>)
@@ -326,7 +407,7 @@ private:
                 not_finite += (lower[k] - lower[k]) + (upper[k] - upper[k]);
             }
             // Pairwise, in the order and with the ties (the second of equals, as minpd and
-            // maxpd take it: -0 or +0) of transformed_avx's reduction.
+            // maxpd take it: -0 or +0) of avx2::transformed_boxes' reduction.
             for (std::size_t width = N / 2; width > 0; width /= 2)
                 for (std::size_t k = 0; k < width; ++k) {
                     lower[k] = lower[k] < lower[k + width] ? lower[k] : lower[k + width];
@@ -341,62 +422,6 @@ private:
     }
 
 #if BVH_BASELINE_LEVEL == BVH_LEVEL_AVX2
-    /// transformed<double>() of a float node's eight boxes, four per register, with the same
-    /// operations in the same order. g++ does not vectorise the scalar loops (their float
-    /// compares may trap), which were a tenth of a top-level build's instructions. Products
-    /// of floats do not overflow double, so the wider fallback is never needed here.
-    Aabb<float> transformed_avx(const float (&planes)[6][8]) const {
-        constexpr double pad = 16 * std::numeric_limits<double>::epsilon();
-        constexpr double tiny = 16 * std::numeric_limits<double>::denorm_min();
-        const __m256d half = _mm256_set1_pd(0.5), sign = _mm256_set1_pd(-0.0);
-        __m256d c[3][2], h[3][2];
-        for (int a = 0; a < 3; ++a) {
-            const __m256 lo = _mm256_loadu_ps(planes[2 * a]), hi = _mm256_loadu_ps(planes[2 * a + 1]);
-            const __m256 used = _mm256_cmp_ps(lo, hi, _CMP_LE_OQ);
-            const __m256 low = _mm256_blendv_ps(_mm256_set1_ps(planes[2 * a][0]), lo, used);
-            const __m256 high = _mm256_blendv_ps(_mm256_set1_ps(planes[2 * a + 1][0]), hi, used);
-            const __m256d lows[2] = {_mm256_cvtps_pd(_mm256_castps256_ps128(low)),
-                                     _mm256_cvtps_pd(_mm256_extractf128_ps(low, 1))};
-            const __m256d highs[2] = {_mm256_cvtps_pd(_mm256_castps256_ps128(high)),
-                                      _mm256_cvtps_pd(_mm256_extractf128_ps(high, 1))};
-            for (int j = 0; j < 2; ++j) {  // x / 2 and x * 0.5 round alike
-                c[a][j] = _mm256_mul_pd(_mm256_add_pd(lows[j], highs[j]), half);
-                h[a][j] = _mm256_mul_pd(_mm256_sub_pd(highs[j], lows[j]), half);
-            }
-        }
-        Aabb<float> box;
-        for (int r = 0; r < 3; ++r) {
-            const __m256d m0 = _mm256_set1_pd(double(transform[0][r])), m1 = _mm256_set1_pd(double(transform[1][r]));
-            const __m256d m2 = _mm256_set1_pd(double(transform[2][r])), b = _mm256_set1_pd(double(transform[3][r]));
-            const auto abs = [&](__m256d x) { return _mm256_andnot_pd(sign, x); };
-            __m256d lower[2], upper[2], not_finite = _mm256_setzero_pd();
-            for (int j = 0; j < 2; ++j) {
-                const auto product = [](__m256d x, __m256d y) { return opaque(_mm256_mul_pd(x, y)); };
-                const __m256d t0 = product(m0, c[0][j]), t1 = product(m1, c[1][j]), t2 = product(m2, c[2][j]);
-                const __m256d centre = _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(b, t0), t1), t2);
-                const __m256d radius = _mm256_add_pd(
-                    _mm256_add_pd(product(abs(m0), h[0][j]), product(abs(m1), h[1][j])), product(abs(m2), h[2][j]));
-                const __m256d magnitude = _mm256_add_pd(
-                    _mm256_add_pd(_mm256_add_pd(_mm256_add_pd(abs(b), abs(t0)), abs(t1)), abs(t2)), radius);
-                const __m256d slack = _mm256_add_pd(product(_mm256_set1_pd(pad), magnitude), _mm256_set1_pd(tiny));
-                lower[j] = _mm256_sub_pd(_mm256_sub_pd(centre, radius), slack);
-                upper[j] = _mm256_add_pd(_mm256_add_pd(centre, radius), slack);
-                not_finite = _mm256_add_pd(
-                    not_finite, _mm256_add_pd(_mm256_sub_pd(lower[j], lower[j]), _mm256_sub_pd(upper[j], upper[j])));
-            }
-            __m256d lowest = _mm256_min_pd(lower[0], lower[1]), highest = _mm256_max_pd(upper[0], upper[1]);
-            lowest = _mm256_min_pd(lowest, _mm256_permute2f128_pd(lowest, lowest, 1));
-            highest = _mm256_max_pd(highest, _mm256_permute2f128_pd(highest, highest, 1));
-            lowest = _mm256_min_pd(lowest, _mm256_permute_pd(lowest, 5));
-            highest = _mm256_max_pd(highest, _mm256_permute_pd(highest, 5));
-            const bool numbers = _mm256_movemask_pd(_mm256_cmp_pd(not_finite, _mm256_setzero_pd(), _CMP_NEQ_UQ)) == 0;
-            const double nan = std::numeric_limits<double>::quiet_NaN();
-            box.min[r] = detail::round_outward<float>(numbers ? _mm256_cvtsd_f64(lowest) : nan, false);
-            box.max[r] = detail::round_outward<float>(numbers ? _mm256_cvtsd_f64(highest) : nan, true);
-        }
-        return box;
-    }
-
     /// to_object with the rows of the inverse as the lanes of one register: origin and direction
     /// each take three broadcasts, three products and two sums. Lane 3 carries junk that no store
     /// keeps; the last column is loaded masked, so nothing past `inverse` is read.
