@@ -72,3 +72,22 @@ TEST_CASE("the judge does not excuse a ray that falls through a shared edge", "[
     CHECK(judge_answer(by_the_edge, 2, 2, triangles) == Verdict::wrong_primitive);  // through the crack
     CHECK(judge_answer(by_the_edge, -1, 0, triangles) == Verdict::missed);
 }
+
+TEST_CASE("the judge excuses missing every copy of a triangle at an edge of an open surface", "[reference]") {
+    // One triangle twice (the second with the other winding), whose edge x = 0 bounds the
+    // surface: nothing lies across it, so a ray through that edge may miss both copies, as a
+    // rounding error may make it miss the one triangle alone. A copy is no neighbour.
+    std::vector<bvh::Triangle<T>> copies;
+    copies.push_back({{1, 0, 1}, {0, 1, 1}, {0, -1, 1}});
+    copies.push_back({{1, 0, 1}, {0, -1, 1}, {0, 1, 1}});
+    const bvh::Ray<T> on_the_edge{{0.5, 0.25, 0}, {-0.5, 0, 1}};  // meets z = 1 at x = 0
+    const bvh::Ray<T> inside{{0.75, 0.1, 0}, {-0.5, 0, 1}};
+    CHECK(judge_answer(on_the_edge, 0, 1, copies) == Verdict::agree);
+    CHECK(judge_answer(on_the_edge, 1, 1, copies) == Verdict::excused);
+    CHECK(judge_answer(on_the_edge, -1, 0, copies) == Verdict::excused);
+    CHECK(judge_answer(inside, -1, 0, copies) == Verdict::missed);
+    // With the mirror image across that edge the surface goes on: missing all three is a crack.
+    copies.push_back({{-1, 0, 1}, {0, -1, 1}, {0, 1, 1}});
+    CHECK(judge_answer(on_the_edge, -1, 0, copies) == Verdict::missed);
+    CHECK(judge_answer(on_the_edge, 2, 1, copies) == Verdict::excused);
+}

@@ -334,8 +334,10 @@ private:
     /// The smallest t of the reference hits that no error within `tolerance` can lose
     /// (infinity if none). A hit can be lost when it lies within the tolerance of tmin (a ray
     /// starting just past it), or within the tolerance of an edge where no other triangle
-    /// comes as close at that t: across a shared edge a ray moved off one triangle falls on
-    /// the other, so skipping both is a crack, not rounding.
+    /// comes as close at that t from across that edge: a ray moved off one triangle falls on
+    /// the other, so skipping both is a crack, not rounding. A triangle on the same side (a
+    /// duplicate, or an overlapping one) is no such neighbour: at an edge of an open surface
+    /// every copy can be missed alike.
     Wide nearest_unlosable_hit(const Prepared& r, Wide tolerance) const {
         std::vector<Candidate> candidates;
         for (std::uint32_t i = 0; i < triangles_.size(); ++i)
@@ -348,12 +350,58 @@ private:
                 const Wide slack = tolerance / std::max(h.cosine, Wide(1e-4));
                 losable = std::none_of(candidates.begin(), candidates.end(), [&](const Candidate& other) {
                     return other.index != h.index && std::fabs(other.margin) < tolerance &&
-                           std::fabs(other.t - h.t) * r.length <= slack;
+                           std::fabs(other.t - h.t) * r.length <= slack &&
+                           across_near_edge(r, h.index, other.index, tolerance);
                 });
             }
             if (!losable) nearest = std::min(nearest, h.t);
         }
         return nearest;
+    }
+
+    /// Whether triangle `other` reaches across an edge of triangle `index` that the ray passes
+    /// within `tolerance` of: seen along the ray (sides of the plane through the edge and the
+    /// ray's direction), one of its vertices lies beyond that edge by more than the tolerance,
+    /// opposite the third vertex of `index`. True as well when that vertex itself lies within
+    /// the tolerance of the plane (a triangle seen edge-on: no side to tell), so that only
+    /// clear cases count as the same side.
+    bool across_near_edge(const Prepared& r, std::uint32_t index, std::uint32_t other, Wide tolerance) const {
+        const auto relative = [&](const bvh::Triangle<T>& t, Wide(&p)[3][3]) {
+            const bvh::Vec3<T>* v[3] = {&t.p0, &t.p1, &t.p2};
+            for (int k = 0; k < 3; ++k)
+                for (int axis = 0; axis < 3; ++axis) p[k][axis] = Wide((*v[k])[axis]) - r.o[axis];
+        };
+        Wide p[3][3], q[3][3];
+        relative(triangles_[index], p);
+        relative(triangles_[other], q);
+        const auto cross = [](const Wide* a, const Wide* b, Wide* out) {
+            out[0] = a[1] * b[2] - a[2] * b[1];
+            out[1] = a[2] * b[0] - a[0] * b[2];
+            out[2] = a[0] * b[1] - a[1] * b[0];
+        };
+        const auto dot = [](const Wide* a, const Wide* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+        for (int k = 0; k < 3; ++k) {
+            const Wide* a = p[k];
+            const Wide* b = p[(k + 1) % 3];
+            const Wide* c = p[(k + 2) % 3];
+            Wide ab[3], normal[3], ac[3];
+            for (int axis = 0; axis < 3; ++axis) ab[axis] = b[axis] - a[axis], ac[axis] = c[axis] - a[axis];
+            cross(r.d, ab, normal);  // of the plane through the edge along the ray
+            const Wide normal_length = std::sqrt(dot(normal, normal));
+            if (!(normal_length > 0)) continue;
+            Wide ends[3];
+            cross(a, b, ends);
+            if (!(std::fabs(dot(r.d, ends)) < tolerance * normal_length)) continue;  // not near this edge
+            const Wide own_side = dot(normal, ac) / normal_length;
+            if (!(std::fabs(own_side) > tolerance)) return true;
+            for (const auto& vertex : q) {
+                Wide av[3];
+                for (int axis = 0; axis < 3; ++axis) av[axis] = vertex[axis] - a[axis];
+                const Wide side = dot(normal, av) / normal_length;
+                if (own_side > 0 ? side < -tolerance : side > tolerance) return true;
+            }
+        }
+        return false;
     }
 
     std::vector<bvh::Triangle<T>> triangles_;
