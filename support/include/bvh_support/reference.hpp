@@ -272,21 +272,26 @@ private:
         return enter <= exit + r.range_slack;
     }
 
+    static void cross(const Wide* a, const Wide* b, Wide* out) {
+        out[0] = a[1] * b[2] - a[2] * b[1];
+        out[1] = a[2] * b[0] - a[0] * b[2];
+        out[2] = a[0] * b[1] - a[1] * b[0];
+    }
+    static Wide dot(const Wide* a, const Wide* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+    /// The vertices of triangle `index` relative to the ray origin, in Wide (exact).
+    void relative_vertices(const Prepared& r, std::uint32_t index, Wide (&p)[3][3]) const {
+        const bvh::Triangle<T>& tri = triangles_[index];
+        const bvh::Vec3<T>* vertices[3] = {&tri.p0, &tri.p1, &tri.p2};
+        for (int k = 0; k < 3; ++k)
+            for (int axis = 0; axis < 3; ++axis) p[k][axis] = Wide((*vertices[k])[axis]) - r.o[axis];
+    }
+
     /// The Pluecker test: the sign of dot(d, cross(a, b)) (a, b = edge ends relative to the
     /// origin) tells on which side of edge ab the ray passes; |value| / |cross(d, b - a)| is
     /// the distance between the ray line and the edge line.
     Candidate test(const Prepared& r, std::uint32_t index) const {
-        const bvh::Triangle<T>& tri = triangles_[index];
         Wide p[3][3];
-        const bvh::Vec3<T>* vertices[3] = {&tri.p0, &tri.p1, &tri.p2};
-        for (int k = 0; k < 3; ++k)
-            for (int axis = 0; axis < 3; ++axis) p[k][axis] = Wide((*vertices[k])[axis]) - r.o[axis];
-        const auto cross = [](const Wide* a, const Wide* b, Wide* out) {
-            out[0] = a[1] * b[2] - a[2] * b[1];
-            out[1] = a[2] * b[0] - a[0] * b[2];
-            out[2] = a[0] * b[1] - a[1] * b[0];
-        };
-        const auto dot = [](const Wide* a, const Wide* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+        relative_vertices(r, index, p);
         Wide volume[3], distance_scale[3];
         for (int k = 0; k < 3; ++k) {  // edge k runs from vertex k to vertex k+1, opposite vertex k+2
             const Wide* a = p[k];
@@ -366,20 +371,9 @@ private:
     /// the tolerance of the plane (a triangle seen edge-on: no side to tell), so that only
     /// clear cases count as the same side.
     bool across_near_edge(const Prepared& r, std::uint32_t index, std::uint32_t other, Wide tolerance) const {
-        const auto relative = [&](const bvh::Triangle<T>& t, Wide(&p)[3][3]) {
-            const bvh::Vec3<T>* v[3] = {&t.p0, &t.p1, &t.p2};
-            for (int k = 0; k < 3; ++k)
-                for (int axis = 0; axis < 3; ++axis) p[k][axis] = Wide((*v[k])[axis]) - r.o[axis];
-        };
         Wide p[3][3], q[3][3];
-        relative(triangles_[index], p);
-        relative(triangles_[other], q);
-        const auto cross = [](const Wide* a, const Wide* b, Wide* out) {
-            out[0] = a[1] * b[2] - a[2] * b[1];
-            out[1] = a[2] * b[0] - a[0] * b[2];
-            out[2] = a[0] * b[1] - a[1] * b[0];
-        };
-        const auto dot = [](const Wide* a, const Wide* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; };
+        relative_vertices(r, index, p);
+        relative_vertices(r, other, q);
         for (int k = 0; k < 3; ++k) {
             const Wide* a = p[k];
             const Wide* b = p[(k + 1) % 3];
