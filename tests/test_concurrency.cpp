@@ -2,6 +2,7 @@
 // exactly as they do on one (README "Threads"). Any shared scratch state in the walk would break
 // this (and show under the sanitizers).
 
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <thread>
@@ -78,6 +79,36 @@ TEMPLATE_TEST_CASE("builds on 1 to 16 threads give the one-thread tree", "[build
         for (std::size_t i = 0; i < tree.size(); ++i)
             different += !test::same_primitive(tree.primitives()[i], reference.primitives()[i]);
         CHECK(different == 0);
+    }
+}
+
+TEMPLATE_TEST_CASE("builds on 1 to 16 threads give the one-thread tree when boxes touch both signed zeros",
+                   "[build][threads]", float, double) {
+    // -0 == +0, so a union's min or max between the two keeps whichever came first: boxes made
+    // in pieces (per worker) would differ in the sign of a zero unless the builder makes the
+    // zeros alike.
+    using T = TestType;
+    auto triangles = bvh_support::random_soup<T>(70000, 13, 1.0, 0.03);
+    std::size_t zeros = 0, negative_zeros = 0;
+    for (auto& t : triangles)
+        for (bvh::Vec3<T>* p : {&t.p0, &t.p1, &t.p2})
+            for (int axis = 0; axis < 3; ++axis)
+                if ((*p)[axis] < T(0.1)) {
+                    (*p)[axis] = (zeros++ % 3 == 0) ? T(-0.0) : T(0.0);
+                    negative_zeros += std::signbit((*p)[axis]);
+                }
+    REQUIRE(negative_zeros > 1000);
+    REQUIRE(zeros - negative_zeros > 1000);
+    bvh::BuildOptions options;
+    options.threads = 1;
+    const bvh::Bvh<bvh::Triangle<T>> reference(triangles, options);
+    for (const std::size_t threads : {2, 3, 4, 7, 16}) {
+        options.threads = threads;
+        options.parallel_threshold = 64;
+        const bvh::Bvh<bvh::Triangle<T>> tree(triangles, options);
+        INFO(threads << " threads");
+        CHECK(test::same_tree(tree, reference));
+        CHECK(test::same_box(tree.bounds(), reference.bounds()));
     }
 }
 

@@ -488,6 +488,13 @@ private:
         return scene;
     }
 
+    /// `box` with -0 made +0 (x + 0 rounds it so). A union keeps the first of two equal bounds,
+    /// so the boxes of a build in pieces, one per worker, would otherwise differ with the thread
+    /// count in the sign of a zero.
+    static Aabb<Scalar> without_negative_zeros(const Aabb<Scalar>& box) {
+        return {box.min + Scalar(0), box.max + Scalar(0)};
+    }
+
     /// checked_bounds() of primitives [begin, end) into `box`, without a branch per primitive:
     /// the checks are summed over the range. False when one failed or a primitive threw, for
     /// bounds_one_by_one to find it (`box` is then unspecified).
@@ -504,7 +511,7 @@ private:
         try {
 #endif
             for (std::size_t i = begin; i < end; ++i) {
-                const Aabb<Scalar> bounds = primitives[i].bounds();
+                const Aabb<Scalar> bounds = without_negative_zeros(primitives[i].bounds());
                 const Vec3<Scalar> centroid = primitives[i].centroid();
                 const Vec3<Scalar> sum = (bounds.min + bounds.max) + centroid;
                 const Vec3<Scalar> zero_if_finite = sum - sum;
@@ -550,6 +557,7 @@ private:
             if (box.empty())
                 detail::throw_error(
                     std::invalid_argument("bvh::Bvh: primitive " + std::to_string(i) + " has an empty bound"));
+            box = without_negative_zeros(box);
             each(i, box, centroid);
             chunk.extend(box);
         }
