@@ -14,19 +14,6 @@
 
 namespace {
 
-/// A user's executor that runs the workers one after the other on the calling thread: the
-/// builder must not depend on its workers running at once.
-struct OneByOne final : bvh::Executor {
-    std::size_t workers;
-    std::size_t runs = 0;
-    explicit OneByOne(std::size_t n) : workers(n) {}
-    std::size_t size() const override { return workers; }
-    void run(bvh::WorkerJob job) override {
-        ++runs;
-        for (std::size_t w = workers; w-- > 0;) job(w);  // last worker first, for good measure
-    }
-};
-
 /// Throws from inside a parallel build.
 struct ThrowingSplit {
     template <class T>
@@ -56,13 +43,57 @@ TEMPLATE_TEST_CASE("executors: a kept pool, a user's executor and a one-thread b
         CHECK(test::same_tree(tree, reference));
     }
 
-    OneByOne user(4);
+    test::OneByOne user(4);
     bvh::BuildOptions custom;
     custom.executor = &user;
     custom.parallel_threshold = 16;
     const Tree tree(triangles, custom);
     CHECK(test::same_tree(tree, reference));
     CHECK(user.runs >= 1);  // the parallel phases went through it
+}
+
+namespace {
+/// The binned SAH, noting which nodes were offered the build's workers.
+struct WatchedSplit {
+    std::atomic<std::size_t>* offered;  // nodes whose task had an executor
+    std::atomic<std::size_t>* smallest_offered;
+    template <class T>
+    std::optional<bvh::Split<T>> operator()(bvh::SplitTask<T>& task) const {
+        if (task.executor) {
+            ++*offered;
+            std::size_t seen = smallest_offered->load();
+            while (task.size() < seen && !smallest_offered->compare_exchange_weak(seen, task.size())) {
+            }
+        }
+        return bvh::BinnedSahSplit<>{}(task);
+    }
+};
+}  // namespace
+
+TEST_CASE("executors: the largest nodes of a parallel build are offered to the policy with the workers",
+          "[executor][threads]") {
+    const auto triangles = bvh_support::random_soup<float>(20000, 21, 1.0, 0.03);
+    std::atomic<std::size_t> offered{0}, smallest{~std::size_t(0)};
+    const WatchedSplit policy{&offered, &smallest};
+    using Tree = bvh::Bvh<bvh::Triangle<float>, WatchedSplit>;
+    bvh::BuildOptions options;
+    options.threads = 1;
+    const Tree reference(triangles, options, policy);
+    CHECK(offered == 0);  // no workers to offer
+    for (const std::size_t workers : {std::size_t(2), std::size_t(3), std::size_t(8)}) {
+        CAPTURE(workers);
+        test::OneByOne executor(workers);
+        options.executor = &executor;
+        options.parallel_threshold = 256;
+        offered = 0;
+        smallest = ~std::size_t(0);
+        const Tree tree(triangles, options, policy);
+        CHECK(test::same_tree(tree, reference));
+        // Until there is a node per worker: the root, then the largest of the pending ones.
+        CHECK(offered >= 1);
+        CHECK(offered <= workers - 1);
+        CHECK(smallest >= triangles.size() / (8 * workers));  // only top nodes, never a subtree's
+    }
 }
 
 TEST_CASE("executors: an exception in a worker reaches the caller and the pool stays usable", "[executor][threads]") {
@@ -98,7 +129,7 @@ void check_parallel_collapse(const std::vector<bvh::BvhNode<T>>& binary) {
     bvh::SequentialExecutor serial;
     const auto reference = collapsed(serial, 1);
     bvh::ThreadPool pool(3);
-    OneByOne user(5);
+    test::OneByOne user(5);
     for (const std::size_t min_parallel : {std::size_t(2), std::size_t(64), std::size_t(1000)}) {
         for (bvh::Executor* executor : {static_cast<bvh::Executor*>(&pool), static_cast<bvh::Executor*>(&user)}) {
             const auto got = collapsed(*executor, min_parallel);

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <optional>
 #include <utility>
@@ -110,6 +111,51 @@ TEST_CASE("binned SAH with equal bin counts ignores the node size", "[policy][bi
         REQUIRE(chosen);
         CHECK(*chosen == Approx(best_plane_cost(refs, centroids, 16)).epsilon(1e-6));
     }
+}
+
+TEST_CASE("binned SAH on the build's workers makes the split, the order and the boxes it makes alone",
+          "[policy][binned][threads]") {
+    bvh::ThreadPool pool(3);
+    test::OneByOne two(2), five(5);
+    bvh::Executor* executors[] = {&pool, &two, &five};
+    std::size_t parallel_cases = 0;
+    for (const std::size_t n : {std::size_t(100), std::size_t(1000), std::size_t(20000)}) {
+        for (std::uint32_t seed = 1; seed <= 3; ++seed) {
+            const std::vector<Ref> input = refs_of(bvh_support::random_soup<float>(n, seed, 1.0, 0.05));
+            bvh::Aabb<float> bounds, centroids;
+            for (const Ref& ref : input) bounds.extend(ref.bounds), centroids.extend(ref.centroid);
+            for (const std::size_t threshold : {std::size_t(16), std::size_t(4096)}) {
+                bvh::BuildOptions options;
+                options.parallel_threshold = threshold;
+                std::vector<Ref> alone = input;
+                bvh::SplitTask<float> serial_task{alone.data(), alone.data() + n, bounds, centroids, 0, 4, options, 4};
+                const auto expected = bvh::BinnedSahSplit<>{}(serial_task);
+                REQUIRE(expected);
+                for (bvh::Executor* executor : executors) {
+                    CAPTURE(n, seed, threshold, executor->size());
+                    std::vector<Ref> refs = input;
+                    bvh::SplitTask<float> task{refs.data(), refs.data() + n, bounds, centroids, 0,
+                                               4,           options,         4,      executor};
+                    const auto split = bvh::BinnedSahSplit<>{}(task);
+                    REQUIRE(split);
+                    CHECK(split->axis == expected->axis);
+                    CHECK(std::memcmp(&split->position, &expected->position, sizeof(float)) == 0);
+                    CHECK(split->left_count == expected->left_count);
+                    REQUIRE(split->children);
+                    for (int side = 0; side < 2; ++side) {
+                        CHECK(test::same_box((*split->children)[side].bounds, (*expected->children)[side].bounds));
+                        CHECK(test::same_box((*split->children)[side].centroid_bounds,
+                                             (*expected->children)[side].centroid_bounds));
+                    }
+                    std::size_t moved = 0;
+                    for (std::size_t i = 0; i < n; ++i) moved += refs[i].index != alone[i].index;
+                    CHECK(moved == 0);
+                    parallel_cases += bvh::detail::pieces_for(*executor, n, threshold) > 1;
+                }
+            }
+        }
+    }
+    CHECK(parallel_cases >= 20);  // the workers' path really ran
 }
 
 TEST_CASE("binned SAH keeps every bin index in range when centroids lie outside the centroid box",

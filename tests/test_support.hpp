@@ -283,6 +283,19 @@ bool same_tree(const Tree& a, const Tree& b) {
     return true;
 }
 
+/// A user's executor that runs the workers one after the other on the calling thread: the
+/// builder must not depend on its workers running at once.
+struct OneByOne final : bvh::Executor {
+    std::size_t workers;
+    std::size_t runs = 0;
+    explicit OneByOne(std::size_t n) : workers(n) {}
+    std::size_t size() const override { return workers; }
+    void run(bvh::WorkerJob job) override {
+        ++runs;
+        for (std::size_t w = workers; w-- > 0;) job(w);  // last worker first, for good measure
+    }
+};
+
 // ---------------------------------------------------------------------------------------
 // Scenes with cached reference answers
 

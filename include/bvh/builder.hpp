@@ -104,8 +104,10 @@ private:
     };
 
     /// Asks the policy, enforces the leaf cap and the depth bound, falls back to the median;
-    /// reorders refs_[begin, end) so that the left child comes first.
-    Decision decide(std::size_t begin, std::size_t end, std::size_t depth, const ChildBounds<T>& boxes) {
+    /// reorders refs_[begin, end) so that the left child comes first. `executor`: the workers
+    /// the policy may use (SplitTask::executor).
+    Decision decide(std::size_t begin, std::size_t end, std::size_t depth, const ChildBounds<T>& boxes,
+                    Executor* executor = nullptr) {
         const std::size_t count = end - begin;
         Decision decision;
         if (count == 1) return decision;
@@ -115,8 +117,15 @@ private:
         if (at_depth_limit) {
             if (count <= MaxLeafSize) return decision;
         } else {
-            SplitTask<T> task{refs_.data() + begin, refs_.data() + end, boxes.bounds, boxes.centroid_bounds,
-                              depth,                MaxLeafSize,         options_, leaf_block_};
+            SplitTask<T> task{refs_.data() + begin,
+                              refs_.data() + end,
+                              boxes.bounds,
+                              boxes.centroid_bounds,
+                              depth,
+                              MaxLeafSize,
+                              options_,
+                              leaf_block_,
+                              executor};
             auto split = policy_(task);
             if (split) {
                 if (split->left_count) {
@@ -202,6 +211,19 @@ private:
         // malloc arena, which glibc often hands back to the kernel when it is freed, and the
         // next build then faults the memory in again, page by page.
         for (HugePageVector<Node>& arena : arenas_) arena.reserve(expected_nodes(n));
+        // While fewer nodes are pending than there are workers, the largest is split by all of
+        // them (through its policy), not by one while the others wait: at the root, one
+        // worker's split would be a tenth of a two-thread build.
+        while (!pending_.empty() && pending_.size() < threads) {
+            const auto largest = std::max_element(pending_.begin(), pending_.end(), [&](const Task& a, const Task& b) {
+                return size_of(a) < size_of(b);
+            });
+            if (size_of(*largest) < cut_) break;
+            const Task task = *largest;
+            *largest = pending_.back();
+            pending_.pop_back();
+            run_task(0, task, &executor);
+        }
 #if BVH_EXCEPTIONS
         std::vector<std::exception_ptr> failures(threads);
         const auto work = [&](std::size_t worker) {
@@ -247,7 +269,7 @@ private:
 
     std::size_t size_of(const Task& task) const { return top_[task.top].end - top_[task.top].begin; }
 
-    void run_task(std::size_t worker, const Task& task) {
+    void run_task(std::size_t worker, const Task& task, Executor* executor = nullptr) {
         std::size_t begin, end;
         {
             const std::lock_guard<std::mutex> lock(mutex_);  // top_ may grow (and move) meanwhile
@@ -267,7 +289,7 @@ private:
             top.size = arena.size() - offset;
             return;
         }
-        const Decision decision = decide(begin, end, task.depth, task.boxes);
+        const Decision decision = decide(begin, end, task.depth, task.boxes, executor);
         const std::lock_guard<std::mutex> lock(mutex_);
         if (decision.left_count == 0) {
             top_[task.top].is_leaf = true;

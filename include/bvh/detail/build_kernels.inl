@@ -26,6 +26,20 @@ struct BuildSet {
         return {lane_bounds.aabb(), lane_centroids.aabb()};
     }
 
+    /// Centroid box of [first, last), in two boxes (even and odd positions) for two chains of
+    /// dependent min and max instead of one.
+    template <class T>
+    static Aabb<T> centroid_bounds(const PrimitiveRef<T>* first, const PrimitiveRef<T>* last) {
+        LaneBox<T> even, odd;
+        for (; last - first >= 2; first += 2) {
+            even.extend(LaneBox<T>(first[0].centroid));
+            odd.extend(LaneBox<T>(first[1].centroid));
+        }
+        if (first != last) even.extend(LaneBox<T>(first->centroid));
+        even.extend(odd);
+        return even.aabb();
+    }
+
     /// Adds [first, last) to `bins`: on each axis, bin (c - origin) * scale, clamped to
     /// [0, B - 1] before the conversion (NaN goes to the last bin). Lane 3 repeats axis 2.
     template <std::size_t B, class T>
@@ -81,6 +95,13 @@ struct BuildSet {
     static PrimitiveRef<T>* partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Boxes& boxes,
                                       const GoesLeft& goes_left) {
         return block_partition(first, last, boxes, goes_left);
+    }
+
+    /// find_misplaced (block_partition.hpp), under this set's target.
+    template <class T, class GoesLeft>
+    static MisplacedCount find_misplaced(const PrimitiveRef<T>* first, std::size_t begin, std::size_t end,
+                                         std::size_t left_total, const GoesLeft& goes_left, std::uint32_t* out) {
+        return detail::find_misplaced(first, begin, end, left_total, goes_left, out);
     }
 
     /// sweep_axis for the large nodes' path, whose order is a sorted vector of keys.

@@ -15,10 +15,13 @@
 #include <limits>
 #include <optional>
 #include <type_traits>
+#include <vector>
 
+#include "bvh/parallel.hpp"
 #include "bvh/split/block_partition.hpp"
 #include "bvh/split/build_kernels.hpp"
 #include "bvh/split/lane_box.hpp"
+#include "bvh/split/parallel_partition.hpp"
 #include "bvh/split/sah.hpp"
 #include "bvh/split/split.hpp"
 #include "bvh/split/sweep_sah.hpp"
@@ -56,9 +59,28 @@ private:
         // (build_kernels.hpp). (c - origin) * scale is exact under power-of-two scaling of the scene.
         const T lane_origin[4] = {origin.x, origin.y, origin.z, origin.z};
         const T lane_scale[4] = {scale.x, scale.y, scale.z, scale.z};
+        // On the build's workers (task.executor) for the largest nodes: bins of pieces, merged
+        // (unions and sums, so the same bins), and the partition in the same order.
+        Executor* const executor = task.executor;
+        const std::size_t min_parallel = std::max<std::size_t>(task.options.parallel_threshold, 2);
+        const bool parallel = executor && detail::pieces_for(*executor, task.size(), min_parallel) > 1;
         detail::BinSet<T, B> bins;
+        if (parallel) {
+            std::vector<detail::BinSet<T, B>> pieces(detail::pieces_for(*executor, task.size(), min_parallel));
+            detail::for_each_piece(*executor, task.size(), min_parallel,
+                                   [&](std::size_t p, std::size_t begin, std::size_t end) {
+                                       detail::with_build_kernels(task.options.isa, [&](auto set) {
+                                           decltype(set)::template bin<B>(task.begin + begin, task.begin + end,
+                                                                          lane_origin, lane_scale, pieces[p]);
+                                       });
+                                   });
+            for (const detail::BinSet<T, B>& piece : pieces) bins.merge(piece);
+        } else {
+            detail::with_build_kernels(task.options.isa, [&](auto set) {
+                decltype(set)::template bin<B>(task.begin, task.end, lane_origin, lane_scale, bins);
+            });
+        }
         const detail::BinnedBest best = detail::with_build_kernels(task.options.isa, [&](auto set) {
-            decltype(set)::template bin<B>(task.begin, task.end, lane_origin, lane_scale, bins);
             return decltype(set)::template best_plane<B>(bins, sah, scale, task.size());
         });
         const int best_axis = best.axis;
@@ -74,12 +96,44 @@ private:
         right.bounds = right_box.aabb();
         // Partition by bin index, as binned (BinSide): no centroid lands on the other side of the
         // plane than it was counted on.
-        detail::SideBoxes<T> centroids;
         const detail::BinSide<T, B> goes_left{origin[best_axis], scale[best_axis], best_axis, best_bin};
-        const PrimitiveRef<T>* middle = detail::with_build_kernels(
-            task.options.isa, [&](auto set) { return decltype(set)::partition(task.begin, task.end, centroids, goes_left); });
-        left.centroid_bounds = centroids.left().aabb();
-        right.centroid_bounds = centroids.right().aabb();
+        PrimitiveRef<T>* middle = nullptr;
+        if (parallel) {
+            std::size_t left_total = 0;
+            for (std::size_t i = 0; i <= best_bin; ++i) left_total += bins.counts[std::size_t(best_axis)][i];
+            middle = detail::parallel_partition(task.options.isa, task.begin, task.end, left_total, goes_left,
+                                                *executor, min_parallel);
+        }
+        if (!middle) {
+            detail::NoBoxes no_boxes;
+            middle = detail::with_build_kernels(task.options.isa, [&](auto set) {
+                return decltype(set)::partition(task.begin, task.end, no_boxes, goes_left);
+            });
+        }
+        // The children's centroid boxes: unions, the same in any grouping.
+        const auto centroid_bounds = [&](const PrimitiveRef<T>* first, const PrimitiveRef<T>* last) {
+            return detail::with_build_kernels(task.options.isa,
+                                              [&](auto set) { return decltype(set)::centroid_bounds(first, last); });
+        };
+        if (parallel) {
+            std::vector<std::array<LaneBox<T>, 2>> pieces(detail::pieces_for(*executor, task.size(), min_parallel));
+            detail::for_each_piece(
+                *executor, task.size(), min_parallel, [&](std::size_t p, std::size_t begin, std::size_t end) {
+                    PrimitiveRef<T>* const split = std::clamp(middle, task.begin + begin, task.begin + end);
+                    pieces[p][0] = LaneBox<T>(centroid_bounds(task.begin + begin, split));
+                    pieces[p][1] = LaneBox<T>(centroid_bounds(split, task.begin + end));
+                });
+            LaneBox<T> left_centroids, right_centroids;
+            for (const auto& piece : pieces) {
+                left_centroids.extend(piece[0]);
+                right_centroids.extend(piece[1]);
+            }
+            left.centroid_bounds = left_centroids.aabb();
+            right.centroid_bounds = right_centroids.aabb();
+        } else {
+            left.centroid_bounds = centroid_bounds(task.begin, middle);
+            right.centroid_bounds = centroid_bounds(middle, task.end);
+        }
         const T position = origin[best_axis] + T(best_bin + 1) / scale[best_axis];
         return Split<T>{best_axis, position, std::size_t(middle - task.begin), {{left, right}}};
     }

@@ -54,6 +54,10 @@ struct PrimitiveRef {
 /// many primitives a leaf tests at once (4 for triangles, which are tested four at a time in
 /// SIMD lanes; 1 otherwise): the SAH counts a leaf's cost in such blocks. The builder hands
 /// over options.isa resolved: the kernel set of the tree, which the library's policies build with.
+/// `executor`, when set, offers the build's workers for this node's passes over its primitives
+/// (Executor::run, not reentrant: only from the policy's own thread): the builder sets it for
+/// the largest nodes of a parallel build while the other workers would wait, and a policy
+/// may ignore it. The binned SAH bins and partitions on it; the tree must not depend on it.
 template <class T>
 struct SplitTask {
     PrimitiveRef<T>* begin;
@@ -64,6 +68,7 @@ struct SplitTask {
     std::size_t max_leaf_size;
     const BuildOptions& options;
     std::size_t leaf_block = 1;
+    Executor* executor = nullptr;
 
     std::size_t size() const { return std::size_t(end - begin); }
 };
