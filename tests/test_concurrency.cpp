@@ -2,13 +2,13 @@
 // exactly as they do on one (README "Threads"). Any shared scratch state in the walk would break
 // this (and show under the sanitizers).
 
+#include <bvh/bvh.hpp>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <thread>
 #include <vector>
-
-#include <bvh/bvh.hpp>
 
 #include "bvh_support/robust_scenes.hpp"
 #include "bvh_support/scenes.hpp"
@@ -110,6 +110,26 @@ TEMPLATE_TEST_CASE("builds on 1 to 16 threads give the one-thread tree when boxe
         CHECK(test::same_tree(tree, reference));
         CHECK(test::same_box(tree.bounds(), reference.bounds()));
     }
+    // Workers that finish last first, every time; and coordinates near the largest finite
+    // value, for which the validation's sum overflows and the careful loop takes the bounds.
+    auto huge = triangles;
+    for (auto& t : huge)
+        for (bvh::Vec3<T>* p : {&t.p0, &t.p1, &t.p2})
+            if ((*p)[1] != 0) (*p)[1] = std::numeric_limits<T>::max() / 2;
+    for (const auto* scene : {&triangles, &huge}) {
+        options.threads = 1;
+        options.executor = nullptr;
+        const bvh::Bvh<bvh::Triangle<T>> one(*scene, options);
+        for (const std::size_t workers : {2, 5}) {
+            test::OneByOne executor(workers);
+            options.executor = &executor;
+            const bvh::Bvh<bvh::Triangle<T>> tree(*scene, options);
+            INFO(workers << " workers, one by one, " << (scene == &huge ? "huge" : "unit") << " scene");
+            CHECK(test::same_tree(tree, one));
+            CHECK(test::same_box(tree.bounds(), one.bounds()));
+        }
+    }
+    options.executor = nullptr;
 }
 
 TEMPLATE_TEST_CASE("the binary view asked for by many threads at once is made once", "[nodes][threads]", float, double) {

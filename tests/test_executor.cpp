@@ -68,7 +68,12 @@ struct WatchedSplit {
         return bvh::BinnedSahSplit<>{}(task);
     }
 };
+/// The same, for a policy that does not say it uses the workers.
+struct UnwatchedSplit : WatchedSplit {};
 }  // namespace
+
+template <>
+struct bvh::uses_split_executor<WatchedSplit> : std::true_type {};
 
 TEST_CASE("executors: the largest nodes of a parallel build are offered to the policy with the workers",
           "[executor][threads]") {
@@ -93,6 +98,11 @@ TEST_CASE("executors: the largest nodes of a parallel build are offered to the p
         CHECK(offered >= 1);
         CHECK(offered <= workers - 1);
         CHECK(smallest >= triangles.size() / (8 * workers));  // only top nodes, never a subtree's
+        // Not to a policy that does not say it uses them: it would split them alone.
+        offered = 0;
+        const bvh::Bvh<bvh::Triangle<float>, UnwatchedSplit> unwatched(triangles, options, UnwatchedSplit{policy});
+        CHECK(offered == 0);
+        CHECK(unwatched.nodes().size() == reference.nodes().size());
     }
 }
 

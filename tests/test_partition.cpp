@@ -31,9 +31,34 @@ struct Below {
     bool operator()(const Ref& ref) const { return ref.centroid.x < position; }
 };
 
+/// Left as a table says, by input index: patterns a random scene rarely makes.
+struct BySide {
+    const std::vector<char>* left;
+    bool operator()(const Ref& ref) const { return (*left)[ref.index] != 0; }
+};
+
+/// Sides of n primitives in input order: every one misplaced, alternating, runs of 7, the
+/// left-goers all at the end or all at the start, mostly one side, random.
+std::vector<std::vector<char>> side_patterns(std::size_t n, std::uint32_t seed) {
+    bvh_support::Random random(seed);
+    std::vector<std::vector<char>> patterns(8, std::vector<char>(n));
+    for (std::size_t i = 0; i < n; ++i) {
+        patterns[0][i] = i >= n / 3;  // the first n/3 go right, where the left side will be
+        patterns[1][i] = i % 2;
+        patterns[2][i] = (i / 7) % 2;
+        patterns[3][i] = i + 5 >= n;  // a few left-goers, all in the last piece
+        patterns[4][i] = i < 5;       // a few, all in the first piece (already in place)
+        patterns[5][i] = random.uniform(0, 1) < 0.9;
+        patterns[6][i] = random.uniform(0, 1) < 0.1;
+        patterns[7][i] = random.uniform(0, 1) < 0.5;
+    }
+    return patterns;
+}
+
 /// The specification, written out: the k-th primitive from the front that goes right trades
 /// places with the k-th from the back that goes left, while the first lies before the second.
-std::vector<Ref> hoare_order(std::vector<Ref> refs, const Below& goes_left) {
+template <class GoesLeft>
+std::vector<Ref> hoare_order(std::vector<Ref> refs, const GoesLeft& goes_left) {
     std::vector<std::size_t> to_right, to_left;
     for (std::size_t i = 0; i < refs.size(); ++i)
         if (!goes_left(refs[i])) to_right.push_back(i);
@@ -51,7 +76,8 @@ bool same_order(const std::vector<Ref>& a, const std::vector<Ref>& b) {
     return true;
 }
 
-std::size_t count_left(const std::vector<Ref>& refs, const Below& goes_left) {
+template <class GoesLeft>
+std::size_t count_left(const std::vector<Ref>& refs, const GoesLeft& goes_left) {
     return std::size_t(std::count_if(refs.begin(), refs.end(), goes_left));
 }
 
@@ -126,6 +152,35 @@ TEST_CASE("parallel_partition leaves block_partition's order on any number of wo
             }
         }
     }
+}
+
+TEST_CASE("parallel_partition pairs across pieces for any pattern of sides and any worker count",
+          "[build][partition][threads]") {
+    // Pieces without misplaced primitives, pairs whose partner starts a piece, partners several
+    // pieces away: what uniform random sides with few pieces rarely give.
+    std::size_t cases = 0;
+    for (std::size_t n = 2; n <= 160; n += (n < 40 ? 1 : 7)) {
+        const std::vector<Ref> input = random_refs(n, std::uint32_t(n));
+        for (const std::vector<char>& sides : side_patterns(n, std::uint32_t(n) * 3 + 1)) {
+            const BySide goes_left{&sides};
+            const std::vector<Ref> expected = hoare_order(input, goes_left);
+            const std::size_t left = count_left(input, goes_left);
+            for (std::size_t workers = 1; workers <= 9; ++workers) {
+                test::OneByOne executor(workers);
+                std::vector<Ref> refs = input;
+                const Ref* middle = bvh::detail::parallel_partition(bvh::Isa::automatic, refs.data(), refs.data() + n,
+                                                                    left, goes_left, executor, 2);
+                const bool right = middle == refs.data() + left && same_order(refs, expected);
+                if (!right) {
+                    CAPTURE(n, workers, left);
+                    CHECK(middle == refs.data() + left);
+                    CHECK(same_order(refs, expected));
+                }
+                ++cases;
+            }
+        }
+    }
+    CHECK(cases > 4000);
 }
 
 TEST_CASE("for_each_piece covers the range once, in contiguous pieces on distinct workers", "[build][threads]") {

@@ -136,8 +136,14 @@ TEST_CASE("binned SAH on the build's workers makes the split, the order and the 
                     std::vector<Ref> refs = input;
                     bvh::SplitTask<float> task{refs.data(), refs.data() + n, bounds, centroids, 0,
                                                4,           options,         4,      executor};
+                    const std::size_t runs_before = executor == &two ? two.runs : five.runs;
                     const auto split = bvh::BinnedSahSplit<>{}(task);
                     REQUIRE(split);
+                    // The workers' path, not a fallback: the bins, the sides, the swaps and the
+                    // centroid boxes each ran on them.
+                    const bool pieces = bvh::detail::pieces_for(*executor, n, threshold) > 1;
+                    if (executor != &pool)
+                        CHECK((executor == &two ? two.runs : five.runs) - runs_before == (pieces ? 4u : 0u));
                     CHECK(split->axis == expected->axis);
                     CHECK(std::memcmp(&split->position, &expected->position, sizeof(float)) == 0);
                     CHECK(split->left_count == expected->left_count);
@@ -150,7 +156,7 @@ TEST_CASE("binned SAH on the build's workers makes the split, the order and the 
                     std::size_t moved = 0;
                     for (std::size_t i = 0; i < n; ++i) moved += refs[i].index != alone[i].index;
                     CHECK(moved == 0);
-                    parallel_cases += bvh::detail::pieces_for(*executor, n, threshold) > 1;
+                    parallel_cases += pieces;
                 }
             }
         }

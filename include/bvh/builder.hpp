@@ -212,9 +212,9 @@ private:
         // next build then faults the memory in again, page by page.
         for (HugePageVector<Node>& arena : arenas_) arena.reserve(expected_nodes(n));
         // While fewer nodes are pending than there are workers, the largest is split by all of
-        // them (through its policy), not by one while the others wait: at the root, one
-        // worker's split would be a tenth of a two-thread build.
-        while (!pending_.empty() && pending_.size() < threads) {
+        // them (through a policy that can use them), not by one while the others wait: at the
+        // root, one worker's split would be a tenth of a two-thread build.
+        while (uses_split_executor_v<Policy> && !pending_.empty() && pending_.size() < threads) {
             const auto largest = std::max_element(pending_.begin(), pending_.end(), [&](const Task& a, const Task& b) {
                 return size_of(a) < size_of(b);
             });

@@ -38,7 +38,7 @@ private:
 class Executor {
 public:
     virtual ~Executor() = default;
-    /// Workers, the calling thread included (>= 1).
+    /// Workers, the calling thread included (>= 1); the same for as long as a build runs.
     virtual std::size_t size() const = 0;
     /// Calls job(worker) once for each worker in [0, size()), concurrently or one after the
     /// other (the builder needs no two calls to overlap), and returns when every call has

@@ -20,7 +20,7 @@ inline std::size_t resolve_threads(std::size_t requested) {
 
 /// Pieces for_each_piece cuts `count` items into on `executor`: one below `min_parallel`
 /// items, where handing out work costs more than it saves, else up to one per worker, of at
-/// least min_parallel / 2 items each.
+/// least about min_parallel / 3 items each.
 inline std::size_t pieces_for(const Executor& executor, std::size_t count, std::size_t min_parallel) {
     return count < min_parallel ? 1 : std::min(executor.size(), count / std::max<std::size_t>(min_parallel / 2, 1) + 1);
 }

@@ -488,9 +488,10 @@ private:
         return scene;
     }
 
-    /// `box` with -0 made +0 (x + 0 rounds it so). A union keeps the first of two equal bounds,
-    /// so the boxes of a build in pieces, one per worker, would otherwise differ with the thread
-    /// count in the sign of a zero.
+    /// `box` with -0 made +0 (x + 0 rounds it so). A union keeps the first of two equal bounds:
+    /// the scene box, merged from the workers' pieces as they finish, and the bins of a node
+    /// binned in pieces (build_parallel), would otherwise depend on the workers in the sign of
+    /// a zero where the input has both.
     static Aabb<Scalar> without_negative_zeros(const Aabb<Scalar>& box) {
         return {box.min + Scalar(0), box.max + Scalar(0)};
     }
@@ -579,7 +580,8 @@ private:
         if (!frame.identity())
             detail::for_each_chunk(executor, refs.size(), parallel_items, [&](std::size_t begin, std::size_t end) {
                 for (std::size_t i = begin; i < end; ++i) {
-                    refs[i].bounds = frame.to_outward(refs[i].bounds);
+                    // A tiny negative bound can round to -0 in the frame.
+                    refs[i].bounds = without_negative_zeros(frame.to_outward(refs[i].bounds));
                     // A triangle's centroid is taken in the frame: p / 3 rounds differently for
                     // subnormal coordinates, and the tree would not be the unit-scale one.
                     if constexpr (packed) {

@@ -110,7 +110,8 @@ private:
                 return decltype(set)::partition(task.begin, task.end, no_boxes, goes_left);
             });
         }
-        // The children's centroid boxes: unions, the same in any grouping.
+        // The children's centroid boxes: unions, the same values in any grouping (up to the
+        // sign of a zero, on which no split depends: bins clamp (c - origin) * scale at 0).
         const auto centroid_bounds = [&](const PrimitiveRef<T>* first, const PrimitiveRef<T>* last) {
             return detail::with_build_kernels(task.options.isa,
                                               [&](auto set) { return decltype(set)::centroid_bounds(first, last); });
@@ -141,5 +142,7 @@ private:
 
 template <std::size_t Bins, std::size_t LargeNodeBins>
 struct is_trusted_policy<BinnedSahSplit<Bins, LargeNodeBins>> : std::true_type {};
+template <std::size_t Bins, std::size_t LargeNodeBins>
+struct uses_split_executor<BinnedSahSplit<Bins, LargeNodeBins>> : std::true_type {};
 
 }  // namespace bvh

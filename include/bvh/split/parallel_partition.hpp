@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -19,9 +20,10 @@
 namespace bvh::detail {
 
 /// Moves the primitives of [first, last) for which goes_left is true before the others, in
-/// block_partition's order, in pieces of at least min_parallel / 2 on `executor`.
-/// `left_total` is the number that go left (the bins' count). Returns first + left_total, or
-/// nullptr with the range untouched if `left_total` was not that number.
+/// block_partition's order, in pieces on `executor` (pieces_for). `left_total` is the number
+/// that go left (the bins' count). Returns first + left_total, or nullptr with the range
+/// untouched if `left_total` was not that number. Positions are 32-bit: fewer than 2^32
+/// primitives, as a tree has.
 template <class T, class GoesLeft>
 PrimitiveRef<T>* parallel_partition(Isa isa, PrimitiveRef<T>* first, PrimitiveRef<T>* last, std::size_t left_total,
                                     const GoesLeft& goes_left, Executor& executor, std::size_t min_parallel) {
@@ -30,12 +32,14 @@ PrimitiveRef<T>* parallel_partition(Isa isa, PrimitiveRef<T>* first, PrimitiveRe
         std::size_t begin = 0, to_right = 0, to_left = 0;  // to_right: wrong-side positions before left_total
     };
     std::vector<Piece> pieces(pieces_for(executor, n, min_parallel));
-    std::vector<std::uint32_t> misplaced(n);  // each piece's wrong-side positions, from its begin
+    // Each piece's wrong-side positions, from its begin; not zeroed, so that each piece's part
+    // is first touched by its own worker.
+    const std::unique_ptr<std::uint32_t[]> misplaced(new std::uint32_t[n]);
     for_each_piece(executor, n, min_parallel, [&](std::size_t p, std::size_t begin, std::size_t end) {
         Piece& piece = pieces[p];
         piece.begin = begin;
         const MisplacedCount count = with_build_kernels(isa, [&](auto set) {
-            return decltype(set)::find_misplaced(first, begin, end, left_total, goes_left, misplaced.data() + begin);
+            return decltype(set)::find_misplaced(first, begin, end, left_total, goes_left, misplaced.get() + begin);
         });
         piece.to_right = count.before;
         piece.to_left = count.total - count.before;
@@ -58,9 +62,9 @@ PrimitiveRef<T>* parallel_partition(Isa isa, PrimitiveRef<T>* first, PrimitiveRe
         std::size_t q = pieces.size() - 1, skip = first_pair[p];
         while (skip >= pieces[q].to_left) skip -= pieces[q--].to_left;
         std::size_t j = pieces[q].to_left - 1 - skip;
-        const std::uint32_t* goes_right = misplaced.data() + piece.begin;
+        const std::uint32_t* goes_right = misplaced.get() + piece.begin;
         for (std::size_t i = 0;;) {
-            const std::uint32_t* goes_left_list = misplaced.data() + pieces[q].begin + pieces[q].to_right;
+            const std::uint32_t* goes_left_list = misplaced.get() + pieces[q].begin + pieces[q].to_right;
             std::swap(first[goes_right[i]], first[goes_left_list[j]]);
             if (++i == piece.to_right) return;
             if (j > 0) {

@@ -41,6 +41,14 @@ struct is_trusted_policy : std::false_type {};
 template <class Policy>
 inline constexpr bool is_trusted_policy_v = is_trusted_policy<Policy>::value;
 
+/// True for policies that use SplitTask::executor (the binned SAH). Only they are handed the
+/// largest nodes of a parallel build with the workers; for the others those nodes are tasks of
+/// one worker each, as all nodes are. Specialise it for a policy of your own that uses it.
+template <class Policy>
+struct uses_split_executor : std::false_type {};
+template <class Policy>
+inline constexpr bool uses_split_executor_v = uses_split_executor<Policy>::value;
+
 /// What the builder knows of one primitive: its box, its centroid, its input index.
 template <class T>
 struct PrimitiveRef {
@@ -56,8 +64,9 @@ struct PrimitiveRef {
 /// over options.isa resolved: the kernel set of the tree, which the library's policies build with.
 /// `executor`, when set, offers the build's workers for this node's passes over its primitives
 /// (Executor::run, not reentrant: only from the policy's own thread): the builder sets it for
-/// the largest nodes of a parallel build while the other workers would wait, and a policy
-/// may ignore it. The binned SAH bins and partitions on it; the tree must not depend on it.
+/// the largest nodes of a parallel build, while the other workers would wait, if the policy
+/// says it uses it (uses_split_executor). The binned SAH bins and partitions on it; the tree
+/// must not depend on it.
 template <class T>
 struct SplitTask {
     PrimitiveRef<T>* begin;
