@@ -2,13 +2,14 @@
 // exactly as they do on one (README "Threads"). Any shared scratch state in the walk would break
 // this (and show under the sanitizers).
 
-#include <bvh/bvh.hpp>
 #include <cmath>
 #include <cstdint>
 #include <limits>
 #include <optional>
 #include <thread>
 #include <vector>
+
+#include <bvh/bvh.hpp>
 
 #include "bvh_support/robust_scenes.hpp"
 #include "bvh_support/scenes.hpp"

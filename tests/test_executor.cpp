@@ -102,7 +102,7 @@ TEST_CASE("executors: the largest nodes of a parallel build are offered to the p
         offered = 0;
         const bvh::Bvh<bvh::Triangle<float>, UnwatchedSplit> unwatched(triangles, options, UnwatchedSplit{policy});
         CHECK(offered == 0);
-        CHECK(unwatched.nodes().size() == reference.nodes().size());
+        CHECK(test::same_tree(unwatched, reference));
     }
 }
 

@@ -183,7 +183,7 @@ TEST_CASE("parallel_partition pairs across pieces for any pattern of sides and a
     CHECK(cases > 4000);
 }
 
-TEST_CASE("for_each_piece covers the range once, in contiguous pieces on distinct workers", "[build][threads]") {
+TEST_CASE("for_each_piece covers the range once, in contiguous pieces, one per worker at most", "[build][threads]") {
     test::OneByOne five(5);
     for (const std::size_t count :
          {std::size_t(0), std::size_t(1), std::size_t(7), std::size_t(100), std::size_t(1001)}) {
@@ -204,7 +204,7 @@ TEST_CASE("for_each_piece covers the range once, in contiguous pieces on distinc
             CHECK(begins[0] == 0);
             for (std::size_t p = 1; p < pieces; ++p) CHECK(begins[p] == ends[p - 1]);
             CHECK(ends[pieces - 1] == count);
-            if (count >= min_parallel && count >= 2 * min_parallel) CHECK(pieces > 1);
+            if (count >= 2 * min_parallel) CHECK(pieces > 1);
         }
     }
 }

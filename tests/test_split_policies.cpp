@@ -136,14 +136,14 @@ TEST_CASE("binned SAH on the build's workers makes the split, the order and the 
                     std::vector<Ref> refs = input;
                     bvh::SplitTask<float> task{refs.data(), refs.data() + n, bounds, centroids, 0,
                                                4,           options,         4,      executor};
-                    const std::size_t runs_before = executor == &two ? two.runs : five.runs;
+                    const auto* counted = dynamic_cast<const test::OneByOne*>(executor);
+                    const std::size_t runs_before = counted ? counted->runs : 0;
                     const auto split = bvh::BinnedSahSplit<>{}(task);
                     REQUIRE(split);
                     // The workers' path, not a fallback: the bins, the sides, the swaps and the
                     // centroid boxes each ran on them.
                     const bool pieces = bvh::detail::pieces_for(*executor, n, threshold) > 1;
-                    if (executor != &pool)
-                        CHECK((executor == &two ? two.runs : five.runs) - runs_before == (pieces ? 4u : 0u));
+                    if (counted) CHECK(counted->runs - runs_before == (pieces ? 4u : 0u));
                     CHECK(split->axis == expected->axis);
                     CHECK(std::memcmp(&split->position, &expected->position, sizeof(float)) == 0);
                     CHECK(split->left_count == expected->left_count);

@@ -259,9 +259,10 @@ void check_invariants(const Tree& tree, const std::vector<P>& input, const bvh::
     CHECK(s.memory_bytes >= nodes.size() * sizeof(typename Tree::Node) + n * sizeof(P));
 }
 
-/// Bitwise equality of two trees: nodes (boxes, indices, counts) and leaf order.
-template <class Tree>
-bool same_tree(const Tree& a, const Tree& b) {
+/// Bitwise equality of two trees (of one primitive type; the policies may differ): nodes
+/// (boxes, indices, counts) and leaf order.
+template <class TreeA, class TreeB>
+bool same_tree(const TreeA& a, const TreeB& b) {
     if (a.nodes().size() != b.nodes().size() || a.size() != b.size()) return false;
     for (std::size_t i = 0; i < a.nodes().size(); ++i) {
         const auto &x = a.nodes()[i], &y = b.nodes()[i];

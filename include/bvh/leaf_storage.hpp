@@ -142,10 +142,11 @@ public:
             for (std::size_t k = begin; k < end; ++k) {
                 const std::uint32_t first = leaves[k].first, count = leaves[k].count;
                 // The reads of `triangles` are in leaf order, scattered over the input, and were
-                // four fifths of this pass (perf, bunny): start them a few leaves ahead so that
-                // their cache misses overlap (leaves are consecutive in leaf order).
+                // four fifths of this pass (perf, bunny): start each 32 leaf-order positions
+                // ahead so that their cache misses overlap (leaves are consecutive in leaf order).
                 constexpr std::size_t ahead = 32;
-                for (std::size_t i = first + ahead; i < std::min<std::size_t>(first + count + ahead, leaf_order.size()); ++i)
+                const std::size_t prefetch_end = std::min<std::size_t>(first + count + ahead, leaf_order.size());
+                for (std::size_t i = first + ahead; i < prefetch_end; ++i)
                     detail::prefetch(address_of(triangles, leaf_order[i].index));
                 for (std::uint32_t p = 0; p < packs_for(count); ++p) {
                     Pack& pack = packs_[start[k] + p];

@@ -63,10 +63,11 @@ private:
         // (unions and sums, so the same bins), and the partition in the same order.
         Executor* const executor = task.executor;
         const std::size_t min_parallel = std::max<std::size_t>(task.options.parallel_threshold, 2);
-        const bool parallel = executor && detail::pieces_for(*executor, task.size(), min_parallel) > 1;
+        const std::size_t piece_count = executor ? detail::pieces_for(*executor, task.size(), min_parallel) : 1;
+        const bool parallel = piece_count > 1;
         detail::BinSet<T, B> bins;
         if (parallel) {
-            std::vector<detail::BinSet<T, B>> pieces(detail::pieces_for(*executor, task.size(), min_parallel));
+            std::vector<detail::BinSet<T, B>> pieces(piece_count);
             detail::for_each_piece(*executor, task.size(), min_parallel,
                                    [&](std::size_t p, std::size_t begin, std::size_t end) {
                                        detail::with_build_kernels(task.options.isa, [&](auto set) {
@@ -117,7 +118,7 @@ private:
                                               [&](auto set) { return decltype(set)::centroid_bounds(first, last); });
         };
         if (parallel) {
-            std::vector<std::array<LaneBox<T>, 2>> pieces(detail::pieces_for(*executor, task.size(), min_parallel));
+            std::vector<std::array<LaneBox<T>, 2>> pieces(piece_count);
             detail::for_each_piece(
                 *executor, task.size(), min_parallel, [&](std::size_t p, std::size_t begin, std::size_t end) {
                     PrimitiveRef<T>* const split = std::clamp(middle, task.begin + begin, task.begin + end);

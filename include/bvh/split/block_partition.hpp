@@ -42,8 +42,8 @@ template <std::ptrdiff_t Block, class T, class Boxes, class GoesLeft>
 BVH_ALWAYS_INLINE void block_rounds(PrimitiveRef<T>*& first, PrimitiveRef<T>*& last, Boxes& boxes,
                                     GoesLeft& goes_left) {
     static_assert(Block <= 256, "offsets are bytes");
-    std::uint8_t left_offsets[std::size_t(Block)],
-        right_offsets[std::size_t(Block)];  // from first, and back from last - 1
+    // Offsets from first, and back from last - 1.
+    std::uint8_t left_offsets[std::size_t(Block)], right_offsets[std::size_t(Block)];
     std::ptrdiff_t left_count = 0, right_count = 0, left_start = 0, right_start = 0;
     while (last - first >= 2 * Block) {
         if (left_count == 0) {
@@ -83,10 +83,10 @@ BVH_ALWAYS_INLINE void block_rounds(PrimitiveRef<T>*& first, PrimitiveRef<T>*& l
 /// k-th primitive from the left that goes right with the k-th from the right that goes left,
 /// for as long as the first lies before the second. Here those positions are collected per
 /// block (64 primitives, then 16 for what remains of a range, or of a node, under 128; the
-/// last fewer than 32 take the plain loop) in branch-free loops (the predicate is a coin toss on many scenes, and its
-/// mispredictions were a quarter of the build time), then swapped pairwise. `boxes` (NoBoxes or SideBounds) is told of
-/// every primitive and its side. Always inlined: the build kernels (build_kernels.hpp) compile it under their own
-/// target.
+/// last fewer than 32 take the plain loop) in branch-free loops (the predicate is a coin toss
+/// on many scenes, and its mispredictions were a quarter of the build time), then swapped
+/// pairwise. `boxes` (NoBoxes or SideBounds) is told of every primitive and its side.
+/// Always inlined: the build kernels (build_kernels.hpp) compile it under their own target.
 template <class T, class Boxes, class GoesLeft>
 BVH_ALWAYS_INLINE PrimitiveRef<T>* block_partition(PrimitiveRef<T>* first, PrimitiveRef<T>* last, Boxes& boxes,
                                                    GoesLeft goes_left) {
