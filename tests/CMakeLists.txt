@@ -150,6 +150,21 @@ endforeach()
 add_library(bvh_diagnostic_0 OBJECT compile_fail/diagnostics.cpp)
 target_link_libraries(bvh_diagnostic_0 PRIVATE bvh::bvh)
 target_compile_definitions(bvh_diagnostic_0 PRIVATE BVH_DIAGNOSTIC=0)
+# Fast-math flags break the precision contract: the library refuses them with its own message,
+# unless BVH_ALLOW_FAST_MATH says the program accepts that (then it compiles, warnings or not).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    add_library(bvh_fast_math_refused OBJECT EXCLUDE_FROM_ALL compile_fail/fast_math.cpp)
+    target_link_libraries(bvh_fast_math_refused PRIVATE bvh::bvh)
+    target_compile_options(bvh_fast_math_refused PRIVATE -ffast-math)
+    add_test(NAME diagnostic_fast_math
+        COMMAND ${CMAKE_COMMAND} --build ${CMAKE_BINARY_DIR} --target bvh_fast_math_refused)
+    set_tests_properties(diagnostic_fast_math PROPERTIES PASS_REGULAR_EXPRESSION "bvh: fast-math flags")
+    list(APPEND BVH_BUILD_DIR_TESTS diagnostic_fast_math)
+    add_library(bvh_fast_math_allowed OBJECT compile_fail/fast_math.cpp)
+    target_link_libraries(bvh_fast_math_allowed PRIVATE bvh::bvh)
+    target_compile_options(bvh_fast_math_allowed PRIVATE -ffast-math -Wno-error)
+    target_compile_definitions(bvh_fast_math_allowed PRIVATE BVH_ALLOW_FAST_MATH)
+endif()
 # Tests that run the build tool in this build tree must not run at the same time; a high cost
 # makes ctest start this chain (and the slower consumer checks) first rather than last, when
 # the other job slot would idle.

@@ -15,6 +15,16 @@
 
 #include <cstdint>
 
+// The precision contract (watertight triangles, conservative boxes, NaN input rejected) needs
+// IEEE arithmetic. Fast-math flags let the compiler assume there is no NaN or infinity, so
+// the validity checks fold away, and let it regroup sums: tests/test_robust_*.cpp then fail
+// (bad rays, degenerate triangles, boxes). Every header with geometry includes this one (vec3.hpp
+// does), so the build stops here instead; BVH_ALLOW_FAST_MATH builds anyway, without the contract.
+#if !defined(BVH_ALLOW_FAST_MATH) && \
+    (defined(__FAST_MATH__) || (defined(__FINITE_MATH_ONLY__) && __FINITE_MATH_ONLY__) || defined(_M_FP_FAST))
+#error "bvh: fast-math flags (-ffast-math, -Ofast, -ffinite-math-only, /fp:fast) break its precision contract; build this file without them, or define BVH_ALLOW_FAST_MATH to accept wrong answers on NaN input and edge cases"
+#endif
+
 #if defined(__GNUC__) || defined(__clang__)
 /// Per-node and per-primitive tests must be inlined into the traversal loop: g++ 12 kept the
 /// box test out of line, a call per box that was 26 % of the bunny's trace profile (perf).

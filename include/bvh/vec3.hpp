@@ -12,6 +12,8 @@
 #include <glm/common.hpp>
 #include <glm/vec3.hpp>
 
+#include "bvh/platform.hpp"
+
 namespace bvh {
 
 /// A 3-vector of scalar `T` (`float` or `double`); all geometry is expressed in it. Packed
