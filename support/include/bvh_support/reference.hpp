@@ -305,13 +305,21 @@ private:
         }
         Candidate result;
         result.index = index;
-        const Wide sum = volume[0] + volume[1] + volume[2];  // = dot(d, cross(p1 - p0, p2 - p0))
+        // The edges from the vertices themselves (exact in Wide for vertices of like exponents),
+        // not from p: p carries the rounding of vertex - origin, which is relative to the
+        // distance from the origin, not to the triangle's size.
+        const bvh::Triangle<T>& tri = triangles_[index];
         Wide e1[3], e2[3], n[3];
         for (int axis = 0; axis < 3; ++axis) {
-            e1[axis] = p[1][axis] - p[0][axis];
-            e2[axis] = p[2][axis] - p[0][axis];
+            e1[axis] = Wide(tri.p1[axis]) - Wide(tri.p0[axis]);
+            e2[axis] = Wide(tri.p2[axis]) - Wide(tri.p0[axis]);
         }
         cross(e1, e2, n);
+        // dot(d, n), which the three volumes also sum to; but each volume is of the order of
+        // distance^2 and their sum of size^2, so summing them cancels: for a triangle 10^4 times
+        // smaller than its distance from the origin it lost 11 digits of the 19, enough to put
+        // t 200 ulps of double off (a double soup at 1e-173).
+        const Wide sum = dot(r.d, n);
         const Wide n_length = std::sqrt(dot(n, n));
         if (sum == 0 || n_length == 0) {  // ray parallel to the plane, or a degenerate triangle
             result.t = std::numeric_limits<Wide>::quiet_NaN();
