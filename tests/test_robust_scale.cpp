@@ -4,6 +4,9 @@
 
 #include <cmath>
 #include <cstdint>
+#include <iterator>
+#include <limits>
+#include <optional>
 #include <string>
 #include <type_traits>
 #include <vector>
@@ -240,4 +243,62 @@ TEMPLATE_TEST_CASE("scale: every power of two at which the scene is exact gives 
     CHECK(subnormal_directions > 0);
     CHECK(tree_wrong == 0);
     CHECK(triangle_wrong == 0);
+}
+
+TEST_CASE("scale: a double triangle far smaller than its scene is hit where its unit-size copy is, down to 2^-1000",
+          "[robust][scale][double]") {
+    // The scene's largest coordinate is 1, so the tree keeps its frame at the identity; the
+    // small triangle near the origin is the unit one times 2^-k, and so are the ray origins
+    // (directions unchanged). Its products of two and three coordinates then lie below
+    // double's normal range: without scaling them up, t came out 0 from about 2^-340 and the
+    // triangle vanished below about 2^-540.
+    using T = double;
+    const bvh::Triangle<T> unit{{-1, -1, 0.25}, {1, -1, 0}, {0, 1, -0.25}};
+    const bvh::Triangle<T> far_one{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    bvh_support::Random random(31);
+    std::vector<bvh::Ray<T>> rays;
+    for (std::size_t i = 0; i < effort(300); ++i) {
+        const bvh::Vec3<T> origin(T(random.uniform(-2, 2)), T(random.uniform(-2, 2)), -2);
+        const bvh::Vec3<T> target(T(random.uniform(-1.2, 1.2)), T(random.uniform(-1.2, 1.2)), 0);
+        rays.push_back({origin, target - origin, 0, std::numeric_limits<T>::infinity()});
+    }
+    std::size_t unit_hits = 0, wrong = 0, standalone_wrong = 0, any_wrong = 0, sets = 0;
+    std::string first;
+    const int exponents[] = {60, 100, 200, 300, 340, 400, 500, 540, 600, 700, 800, 900, 1000};
+    for (const bvh::Isa isa : {bvh::Isa::scalar, bvh::Isa::sse2, bvh::Isa::avx2}) {
+        if (!bvh::isa_available(isa)) continue;
+        ++sets;
+        bvh::BuildOptions options;
+        options.isa = isa;
+        for (const int k : exponents) {
+            const bvh::Triangle<T> small{times_power_of_two(unit.p0, -k), times_power_of_two(unit.p1, -k),
+                                         times_power_of_two(unit.p2, -k)};
+            const bvh::Bvh<bvh::Triangle<T>> tree(std::vector<bvh::Triangle<T>>{far_one, small}, options);
+            REQUIRE(tree.frame_exponent() == 0);
+            for (const auto& ray : rays) {
+                const auto expected = unit.intersect(ray);
+                const bvh::Ray<T> scaled{times_power_of_two(ray.origin, -k), ray.direction, 0, ray.tmax};
+                const auto hit = tree.closest_hit(scaled);
+                const auto alone = small.intersect(scaled);
+                unit_hits += expected.has_value();
+                const auto same = [&](const std::optional<bvh::Hit<T>>& h) {
+                    return expected
+                               ? h && h->t == std::ldexp(expected->t, -k) && h->u == expected->u && h->v == expected->v
+                               : !h || h->t > std::ldexp(T(1), -k + 8);  // a miss, or the far triangle
+                };
+                if (!(same(hit) && (!expected || hit->primitive == 1)) && wrong++ == 0)
+                    first = std::string(bvh::to_string(isa)) + " tree at 2^-" + std::to_string(k) +
+                            (hit ? ": t " + std::to_string(hit->t) : ": miss");
+                standalone_wrong += !(expected ? same(alone) : !alone);
+                bvh::Ray<T> shadow = scaled;
+                shadow.tmax = std::ldexp(T(4), -k);  // past the small triangle, short of the far one
+                any_wrong += tree.any_hit(shadow) != expected.has_value();
+            }
+        }
+    }
+    INFO(unit_hits << " hits at unit size over " << sets << " kernel sets; first wrong: " << first);
+    CHECK(unit_hits * 4 > rays.size() * std::size(exponents) * sets);  // a quarter of the rays or more
+    CHECK(wrong == 0);
+    CHECK(standalone_wrong == 0);
+    CHECK(any_wrong == 0);
 }

@@ -116,6 +116,12 @@ struct WatertightRay {
     /// needed, and no float coordinate overflows or underflows. The triangle packs of the tree
     /// run the same arithmetic four lanes at a time (detail/kernels.inl) and give the same bits.
     BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2) const {
+        return intersect_below(p0, p1, p2, tmax);
+    }
+
+    /// intersect() with t in [tmin, tmax_now] (the walk's current limit).
+    BVH_ALWAYS_INLINE std::optional<Hit<T>> intersect_below(const Vec3<T>& p0, const Vec3<T>& p1, const Vec3<T>& p2,
+                                                           T tmax_now) const {
         using W = double;  // wide type; for T = double it is T itself
         // Indexed loads straight from the vertices: a Vec3 temporary indexed by kx spilled to
         // the stack, and glm's operator[] branches. Same operations, same values.
@@ -123,24 +129,55 @@ struct WatertightRay {
         // exact, and does not overflow where p - o would.
         const auto at = [this](const Vec3<T>& p, int k) { return opaque(component(p, k) * scale); };
         const T akz = at(p0, kz) - origin_z, bkz = at(p1, kz) - origin_z, ckz = at(p2, kz) - origin_z;
-        const T ax = (at(p0, kx) - origin_x) - opaque(shear_x * akz);
-        const T ay = (at(p0, ky) - origin_y) - opaque(shear_y * akz);
-        const T bx = (at(p1, kx) - origin_x) - opaque(shear_x * bkz);
-        const T by = (at(p1, ky) - origin_y) - opaque(shear_y * bkz);
-        const T cx = (at(p2, kx) - origin_x) - opaque(shear_x * ckz);
-        const T cy = (at(p2, ky) - origin_y) - opaque(shear_y * ckz);
-        const W u = edge_function(cx, by, cy, bx);
-        const W v = edge_function(ax, cy, ay, cx);
-        const W w = edge_function(bx, ay, by, ax);
+        T ax = (at(p0, kx) - origin_x) - opaque(shear_x * akz);
+        T ay = (at(p0, ky) - origin_y) - opaque(shear_y * akz);
+        T bx = (at(p1, kx) - origin_x) - opaque(shear_x * bkz);
+        T by = (at(p1, ky) - origin_y) - opaque(shear_y * bkz);
+        T cx = (at(p2, kx) - origin_x) - opaque(shear_x * ckz);
+        T cy = (at(p2, ky) - origin_y) - opaque(shear_y * ckz);
+        W u = edge_function(cx, by, cy, bx);
+        W v = edge_function(ax, cy, ay, cx);
+        W w = edge_function(bx, ay, by, ax);
+        W det = (u + v) + w;
+        if constexpr (std::is_same_v<T, double>) {
+            // A tiny projected triangle: its products may have underflowed (see needs_scaling).
+            if (BVH_UNLIKELY(needs_scaling(det))) {
+                scale_up(ax, ay, bx, by, cx, cy);
+                u = edge_function(cx, by, cy, bx), v = edge_function(ax, cy, ay, cx), w = edge_function(bx, ay, by, ax);
+                det = (u + v) + w;
+            }
+        }
         // Outside when the signs differ; det 0 or NaN is no hit either. One branch, not six:
         // whether a ray passes a triangle is unpredictable, and each short-circuit test was a
         // branch of its own (bunny: 11 % less time per shadow ray, 8 % per incoherent one).
         const bool negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
-        const W det = (u + v) + w;
         if ((negative & positive) | !((det > 0) | (det < 0))) return std::nullopt;
         const W az = opaque(W(shear_z) * W(akz)), bz = opaque(W(shear_z) * W(bkz)), cz = opaque(W(shear_z) * W(ckz));
         const W t = ((opaque(u * az) + opaque(v * bz)) + opaque(w * cz)) / det;
-        return finish(t, det, v, w, tmax, [&] { return Triangle3{p0, p1, p2}; });
+        return finish(t, det, v, w, tmax_now, [&] { return Triangle3{p0, p1, p2}; });
+    }
+
+    /// For double triangles: |det| (twice the projected area) below 2^-510, or zero. Products of
+    /// sheared coordinates below 2^-256 are then possible, and they underflow: a triangle of
+    /// size 1e-110 near the origin of a unit-size scene had its t numerator flushed to 0 (a hit
+    /// at t = 0), one of 1e-170 its edge functions (a miss). The tree's frame does not help: it
+    /// scales by the scene's largest coordinate, not the triangle's. Float triangles never need
+    /// it: their products in double stay above 2^-447. The pack test flags the same lanes.
+    static constexpr double smallest_unscaled_det = 0x1p-510;
+    static BVH_ALWAYS_INLINE bool needs_scaling(double det) { return !(std::abs(det) >= smallest_unscaled_det); }
+
+    /// The sheared x and y of the three vertices times the power of two that brings the largest
+    /// to [1, 2), when it is below 2^-256 (and not zero): exact, so the edge functions are those
+    /// of the same triangle at unit size, bit for bit, and t (whose numerator and det both
+    /// scale by the square) and the barycentrics do not change. A scaled edge function has the
+    /// sign it would have without underflow, an unscaled one that underflowed that sign or zero
+    /// (rounding is monotonic): the two triangles of a shared edge cannot both reject a ray
+    /// through it.
+    static void scale_up(T& ax, T& ay, T& bx, T& by, T& cx, T& cy) {
+        const T largest = std::max({std::abs(ax), std::abs(ay), std::abs(bx), std::abs(by), std::abs(cx), std::abs(cy)});
+        if (!(largest > 0 && largest < T(0x1p-256))) return;
+        const T factor = std::ldexp(T(1), -std::ilogb(largest));
+        ax *= factor, ay *= factor, bx *= factor, by *= factor, cx *= factor, cy *= factor;
     }
 
     /// The vertices of a triangle, for finish().

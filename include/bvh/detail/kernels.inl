@@ -165,9 +165,10 @@ struct PackRay {
     }
 
     /// The edge functions, determinant and t numerator of the four lanes in double;
-    /// returns the lanes that pass the sign test.
+    /// returns the lanes that pass the sign test (and, for double, those of a tiny det: Lanes::scaled).
     struct Lanes {
         alignas(32) double u[4], v[4], w[4], det[4], t[4];
+        unsigned scaled = 0;  ///< double only: lanes that hit() tests on the scalar path, scaled up
     };
     BVH_ALWAYS_INLINE unsigned intersect(const TrianglePack<T>& pack, Lanes& out) const {
         // The first, second and third vertices of the four triangles, each axis four lanes.
@@ -192,7 +193,14 @@ struct PackRay {
         // matter what min and max make of it: the lanes are those of WatertightRay::intersect.
         const auto signs_differ = cmp_lt(vmin(u, vmin(v, w)), zero) & cmp_gt(vmax(u, vmax(v, w)), zero);
         const D det = (u + v) + w;
-        const unsigned candidates = bits(and_not(cmp_nonzero(det), signs_differ));
+        unsigned candidates = bits(and_not(cmp_nonzero(det), signs_differ));
+        if constexpr (std::is_same_v<T, double>) {
+            // Lanes whose products may have underflowed (WatertightRay::needs_scaling), whatever
+            // their signs say: hit() tests them as the scalar test does, scaled up.
+            constexpr double smallest = WatertightRay<T>::smallest_unscaled_det;
+            out.scaled = bits(cmp_lt(det, splat_as<double, 4>(smallest)) & cmp_gt(det, splat_as<double, 4>(-smallest)));
+            candidates |= out.scaled;
+        }
         if (BVH_LIKELY(candidates == 0)) return 0;
         const D az = shear_z * to_double(akz), bz = shear_z * to_double(bkz), cz = shear_z * to_double(ckz);
         store(out.t, ((u * az + v * bz) + w * cz) / det);
@@ -205,6 +213,12 @@ struct PackRay {
     /// The hit of lane `lane`, after intersect() named it a candidate: the same checks and
     /// roundings as WatertightRay::intersect.
     BVH_ALWAYS_INLINE std::optional<Hit<T>> hit(const TrianglePack<T>& pack, const Lanes& lanes, int lane, T tmax) const {
+        if constexpr (std::is_same_v<T, double>) {
+            if (BVH_UNLIKELY(lanes.scaled >> lane & 1u)) {
+                const Triangle<T> triangle = pack.triangle(lane);
+                return scalar.intersect_below(triangle.p0, triangle.p1, triangle.p2, tmax);
+            }
+        }
         return scalar.finish(lanes.t[lane], lanes.det[lane], lanes.v[lane], lanes.w[lane], tmax,
                              [&] { return pack.triangle(lane); });
     }
