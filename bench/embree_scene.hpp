@@ -108,6 +108,10 @@ public:
     EmbreeScene(const EmbreeScene&) = delete;
     EmbreeScene& operator=(const EmbreeScene&) = delete;
 
+    /// Adds scene flags before the build (commit), e.g. RTC_SCENE_FLAG_ROBUST: Embree's
+    /// conservative node test and edge test, its own answer to what our precision contract asks.
+    void add_flags(RTCSceneFlags flags) { rtcSetSceneFlags(scene_, RTCSceneFlags(rtcGetSceneFlags(scene_) | flags)); }
+
     /// Builds the acceleration structure (or refits it, see the constructor).
     void commit() { rtcCommitScene(scene_); }
     /// The Embree scene (to instance it, bench/instances.cpp).

@@ -405,11 +405,14 @@ def flags_table(path):
             m = re.search(r"\((?:default tree, )?(\w+) kernels\)", line)
             if m and flags:
                 kernels[flags] = m.group(1)
-            m = re.match(r"\s+(primary closest|incoherent closest|shadow any)\s.*ours\s+([\d.]+) Mrays/s.*ratio ([\d.]+)", line)
+            m = re.match(r"\s+(primary closest|incoherent closest|shadow any)\s.*ours\s+([\d.]+) Mrays/s.*?ratio ([\d.]+)", line)
             if m and flags:
-                entry = runs.setdefault((scene, m.group(1), flags), {"mrays": [], "ratio": []})
+                entry = runs.setdefault((scene, m.group(1), flags), {"mrays": [], "ratio": [], "robust": []})
                 entry["mrays"].append(float(m.group(2)))
                 entry["ratio"].append(float(m.group(3)))
+                robust = re.search(r"robust Embree\s+[\d.]+ Mrays/s ratio ([\d.]+)", line)
+                if robust:
+                    entry["robust"].append(float(robust.group(1)))
     if not runs:
         return []
     body = []
@@ -419,15 +422,16 @@ def flags_table(path):
             if not native or not baseline:
                 continue
             n, b = statistics.median(native["mrays"]), statistics.median(baseline["mrays"])
-            body.append([scene, rays, num(n), num(statistics.median(native["ratio"]), 2), num(b),
+            robust = num(statistics.median(native["robust"]), 2) if native["robust"] else "–"
+            body.append([scene, rays, num(n), num(statistics.median(native["ratio"]), 2), robust, num(b),
                          num(statistics.median(baseline["ratio"]), 2), num(b / n, 3)])
     rounds = max(len(v["mrays"]) for v in runs.values())
     return ["## Compiler flags: -march=native against none (run-time dispatch)", "",
             f"bvh_trace_probe (1 thread, 128 x 128 rays, Embree MEDIUM in the same process), built with "
             f"-march=native ({kernels.get('native', '?')} kernels) and with the project's flags alone "
             f"({kernels.get('baseline', '?')} kernels, chosen at run time); medians of {rounds} alternating "
-            f"processes.", "",
-            md_table(["scene", "rays", "native Mrays/s", "vs Embree", "baseline Mrays/s", "vs Embree",
+            f"processes. \"vs robust\": against Embree with RTC_SCENE_FLAG_ROBUST (its conservative mode).", "",
+            md_table(["scene", "rays", "native Mrays/s", "vs Embree", "vs robust", "baseline Mrays/s", "vs Embree",
                       "baseline / native"], body), ""]
 
 

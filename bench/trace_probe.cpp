@@ -8,7 +8,9 @@
 // time): the medians of each side's times and of the per-round ratios, so that a slow spell
 // of the machine weighs on both. A small soup (soup2000) shows the ratios when both trees fit
 // the caches. The last line is the cost of a ray that misses the scene's box: preparing the
-// ray and one node test.
+// ray and one node test. Embree is timed twice: as built by default, and with
+// RTC_SCENE_FLAG_ROBUST, its conservative mode (padded box test, watertight edge test), the
+// nearer kin of our precision contract.
 
 #include <algorithm>
 #include <cstdio>
@@ -79,6 +81,9 @@ int main(int argc, char** argv) try {
     const bench::EmbreeDevice device("threads=1");
     bench::EmbreeScene embree(device, triangles, RTC_BUILD_QUALITY_MEDIUM);
     embree.commit();
+    bench::EmbreeScene robust(device, triangles, RTC_BUILD_QUALITY_MEDIUM);
+    robust.add_flags(RTC_SCENE_FLAG_ROBUST);
+    robust.commit();
     std::printf("%s: %zu triangles, %zu x %zu rays, medians of %d alternating rounds, ours (default tree, %s "
                 "kernels) vs Embree MEDIUM\n",
                 argv[1], triangles.size(), side, side, repetitions, bvh::to_string(tree.isa()));
@@ -89,8 +94,8 @@ int main(int argc, char** argv) try {
     for (int set = 0; set < 4; ++set) {
         const Rays& rays = sets[set];
         if (rays.empty()) continue;
-        std::size_t hits = 0, embree_hits = 0;
-        std::vector<double> ours, theirs, ratios;
+        std::size_t hits = 0, embree_hits = 0, robust_hits = 0;
+        std::vector<double> ours, theirs, ratios, robust_times, robust_ratios;
         for (int round = 0; round < repetitions; ++round) {
             ours.push_back(seconds(rays, [&](const Rays& r) { return any[set] ? trace_any(tree, r) : trace_closest(tree, r); },
                                    hits));
@@ -98,6 +103,9 @@ int main(int argc, char** argv) try {
             theirs.push_back(seconds(
                 rays, [&](const Rays& r) { return any[set] ? trace_any(embree, r) : trace_closest(embree, r); }, embree_hits));
             ratios.push_back(theirs.back() / ours.back());
+            robust_times.push_back(seconds(
+                rays, [&](const Rays& r) { return any[set] ? trace_any(robust, r) : trace_closest(robust, r); }, robust_hits));
+            robust_ratios.push_back(robust_times.back() / ours.back());
 #endif
         }
         const double n = double(rays.size());
@@ -107,6 +115,10 @@ int main(int argc, char** argv) try {
         std::printf("  Embree %7.2f Mrays/s %7.1f ns/ray  ratio %.2f (rounds %.2f..%.2f)%s", n / median(theirs) * 1e-6,
                     median(theirs) / n * 1e9, median(ratios), *std::min_element(ratios.begin(), ratios.end()),
                     *std::max_element(ratios.begin(), ratios.end()), embree_hits == hits ? "" : "  (hit counts differ)");
+        std::printf("  robust Embree %7.2f Mrays/s ratio %.2f (rounds %.2f..%.2f)%s", n / median(robust_times) * 1e-6,
+                    median(robust_ratios), *std::min_element(robust_ratios.begin(), robust_ratios.end()),
+                    *std::max_element(robust_ratios.begin(), robust_ratios.end()),
+                    robust_hits == hits ? "" : "  (hit counts differ)");
 #endif
         std::printf("\n");
     }
