@@ -32,7 +32,7 @@ TEMPLATE_TEST_CASE("primitive(hit->primitive) is the input triangle the brute fo
             if (!test::same_primitive(tree.leaf_primitives()[hit->primitive], scene.triangles[ref.primitive]))
                 ++leaf_order_differs;
         }
-        CHECK(hits > 1000);
+        CHECK(hits > scene.rays.size() / 10);  // a tenth of the rays hit unambiguously
         CHECK(wrong_hit == 0);
         CHECK(wrong_lookup == 0);
         // The trap is real on these scenes: the leaf order is not the input order.

@@ -13,6 +13,7 @@
 
 #include <bvh/io/off.hpp>
 
+#include "bvh_support/robust_scenes.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -53,7 +54,8 @@ constexpr std::size_t all_configurations_limit = 40000;
 
 void check_real_mesh(const std::filesystem::path& path) {
     const auto mesh = bvh::io::load_off<float>(path.string());
-    auto scene = test::make_scene(path.filename().string(), bvh::triangles(mesh), 1000, 200, 7);
+    auto scene = test::make_scene(path.filename().string(), bvh::triangles(mesh), bvh_support::effort(1000),
+                                  bvh_support::effort(200), 7);
     const auto scene_double = to_double(*scene);
     const bool all = scene->triangles.size() <= all_configurations_limit;
     const auto check = [&](const auto& s) {

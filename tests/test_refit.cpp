@@ -12,6 +12,7 @@
 #include <bvh/io/off.hpp>
 #include <bvh/mesh.hpp>
 
+#include "bvh_support/robust_scenes.hpp"
 #include "test_support.hpp"
 
 namespace {
@@ -118,7 +119,8 @@ TEST_CASE("refit of real meshes agrees with the brute force", "[refit]") {
             continue;
         }
         const auto input = bvh::triangles(bvh::io::load_off<float>(path.string()));
-        check_refits<test::Config<bvh::BinnedSahSplit<>, 4, float>>(input, file, 1000, {moved(input, 0.05, 5)});
+        check_refits<test::Config<bvh::BinnedSahSplit<>, 4, float>>(input, file, bvh_support::effort(1000),
+                                                                      {moved(input, 0.05, 5)});
     }
 }
 

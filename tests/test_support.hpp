@@ -20,6 +20,7 @@
 
 #include <bvh/bvh.hpp>
 #include <bvh_support/reference.hpp>
+#include <bvh_support/robust_scenes.hpp>
 #include <bvh_support/scenes.hpp>
 
 #include "catch.hpp"
@@ -352,8 +353,10 @@ std::unique_ptr<Scene<T>> make_scene(std::string name, std::vector<bvh::Triangle
     return scene;
 }
 
-/// Number of rays per generated scene (>= 10k closest-hit rays, as many occlusion rays).
-constexpr std::size_t generated_ray_count = 10000;
+/// Number of rays per generated scene (>= 10k closest-hit rays, as many occlusion rays; a
+/// tenth under the sanitizers, where the brute force over them was most of the suite's time,
+/// and the memory-safety paths are the same for every ray).
+constexpr std::size_t generated_ray_count = bvh_support::effort(10000);
 constexpr std::size_t box_count = 240;
 
 /// The triangles of the generated scenes by name: "soup" (2000 random triangles), "sphere"
