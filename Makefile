@@ -5,6 +5,7 @@
 #               which CI runs with the bench tools and examples at -O1)
 #   make bench  run the quick benchmark and write bench/results/ (BENCH=full: the whole matrix, ~1 h)
 #   make fuzz   fuzz the OFF reader and the queries on what it reads (clang, ASan+UBSan), FUZZ_SECONDS
+#   make soak   random scenes at random scales against the brute force, SOAK_SECONDS on seed SOAK_SEED
 BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
@@ -16,8 +17,10 @@ BENCH_PACKAGES = libembree-dev python3-matplotlib
 FUZZ_PACKAGES = clang libclang-rt-dev
 FUZZ_SECONDS ?= 120
 FUZZ_ARGS ?=
+SOAK_SECONDS ?= 300
+SOAK_SEED ?= $(shell date +%s)
 
-.PHONY: run test bench fuzz deps bench-deps configure clean
+.PHONY: run test bench fuzz soak deps bench-deps configure clean
 
 deps:
 	@PACKAGES="$(PACKAGES)" ./scripts/install-deps.sh
@@ -52,6 +55,12 @@ fuzz:
 	cmake --build $(BUILD)-fuzz -j $(JOBS) --target bvh_off_fuzz
 	mkdir -p $(BUILD)-fuzz/corpus
 	$(BUILD)-fuzz/bvh_off_fuzz $(BUILD)-fuzz/corpus tests/fuzz/corpus -max_total_time=$(FUZZ_SECONDS) -print_final_stats=1 $(FUZZ_ARGS)
+
+# A failure prints the seed, the scene and the ray in hex floats: SOAK_SEED=<seed> repeats it.
+soak: deps
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release -DBVH_BUILD_TESTS=ON $(CMAKE_FLAGS)
+	cmake --build $(BUILD) -j $(JOBS) --target bvh_soak
+	$(BUILD)/tests/bvh_soak --seconds $(SOAK_SECONDS) --seed $(SOAK_SEED)
 
 clean:
 	rm -rf $(BUILD) $(BUILD)-fuzz

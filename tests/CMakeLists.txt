@@ -61,6 +61,13 @@ endif()
 # A broken builder can loop instead of crashing: fail such a case after 5 minutes.
 catch_discover_tests(bvh_tests DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT 300)
 
+# The randomised soak (soak/soak.cpp): four fixed rounds in the suite, so that it keeps
+# building and agreeing; `make soak` runs it for minutes on a new seed.
+add_executable(bvh_soak soak/soak.cpp)
+target_link_libraries(bvh_soak PRIVATE bvh::bvh bvh_support)
+target_compile_options(bvh_soak PRIVATE ${BVH_TEST_OPTIMISATION})
+add_test(NAME soak_four_rounds COMMAND bvh_soak --rounds 4 --seed 1)
+
 # Build checks: headers alone, consumer projects, strict and variant builds, compile-fail
 # diagnostics. They test how the code compiles, not how it runs, so a second build of the
 # suite (the sanitizer stage of .ci/run) may leave them out with BVH_TEST_BUILD_CHECKS=OFF.
