@@ -97,7 +97,9 @@ SoakScene<T> random_scene(Random& random) {
             // The sphere's size is relative to the scene's: the frame follows the scene, so the
             // sphere is tested where it lies.
             scene.triangles = bvh_support::random_soup<T>(200 + random.below(800), seed, scale, scale * 0.05);
-            scene.sphere_radius = scale * std::pow(10.0, -random.uniform(1, is_float ? 6 : 150));
+            // Up to 10^-150 of the scene in double, but kept 10^10 above its smallest normal.
+            const double smallest_ratio = is_float ? 6 : std::min(150.0, std::log10(scale) + 297);
+            scene.sphere_radius = scale * std::pow(10.0, -random.uniform(1, smallest_ratio));
             const auto sphere = bvh_support::icosphere<T>(1 + random.below(3), scene.sphere_radius);
             scene.sphere_first = scene.triangles.size();
             scene.triangles.insert(scene.triangles.end(), sphere.begin(), sphere.end());
