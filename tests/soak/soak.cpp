@@ -224,14 +224,16 @@ void soak_round(Random& random, Counts& counts) {
                             bvh_support::random_rays(box, effort(400), seed + 1),
                             bvh_support::rays_from_inside(box, effort(400), seed + 2)})
         rays.insert(rays.end(), set.begin(), set.end());
-    // Occlusion rays: the same rays cut at a random length up to 1.5 scene sizes.
+    // Occlusion rays: the same rays cut at a random length up to 1.5 scene sizes. Their own
+    // generator, so that the rounds a seed makes do not depend on the ray counts (effort).
     const double size = std::max({double(box.extent().x), double(box.extent().y), double(box.extent().z), 1e-300});
+    Random lengths(seed + 3);
     std::vector<bvh::Ray<T>> occlusion_rays;
     for (auto ray : rays) {
         const double length = std::sqrt(double(ray.direction.x) * double(ray.direction.x) +
                                         double(ray.direction.y) * double(ray.direction.y) +
                                         double(ray.direction.z) * double(ray.direction.z));
-        ray.tmax = T(random.uniform(0, 1.5) * size / length);
+        ray.tmax = T(lengths.uniform(0, 1.5) * size / length);
         occlusion_rays.push_back(ray);
     }
     const auto regions = bvh_support::random_boxes(box, effort(60), seed + 4);
