@@ -245,13 +245,15 @@ TEMPLATE_TEST_CASE("scale: every power of two at which the scene is exact gives 
     CHECK(triangle_wrong == 0);
 }
 
-TEST_CASE("scale: a double triangle far smaller than its scene is hit where its unit-size copy is, down to 2^-1000",
+TEST_CASE("scale: a double triangle far smaller than its scene is hit where its unit-size copy is, framed or not",
           "[robust][scale][double]") {
-    // The scene's largest coordinate is 1, so the tree keeps its frame at the identity; the
-    // small triangle near the origin is the unit one times 2^-k, and so are the ray origins
-    // (directions unchanged). Its products of two and three coordinates then lie below
-    // double's normal range: without scaling them up, t came out 0 from about 2^-340 and the
-    // triangle vanished below about 2^-540.
+    // The small triangle near the origin is the unit one times 2^-(e + k), and so are the ray
+    // origins (directions unchanged); the far triangle is of size 2^-e. At e = 0 the tree keeps
+    // its frame at the identity: products of two and three coordinates lie below double's
+    // normal range, and without scaling them up t came out 0 from about 2^-340 and the
+    // triangle vanished below about 2^-540. At e = 440 the tree stores the scene in a frame,
+    // which scales the rays' directions up with it: t and the sheared z are tiny at once, and
+    // t's numerator underflowed (a hit at t = 0) from about 2^-200 while det was still normal.
     using T = double;
     const bvh::Triangle<T> unit{{-1, -1, 0.25}, {1, -1, 0}, {0, 1, -0.25}};
     const bvh::Triangle<T> far_one{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
@@ -262,42 +264,54 @@ TEST_CASE("scale: a double triangle far smaller than its scene is hit where its 
         const bvh::Vec3<T> target(T(random.uniform(-1.2, 1.2)), T(random.uniform(-1.2, 1.2)), 0);
         rays.push_back({origin, target - origin, 0, std::numeric_limits<T>::infinity()});
     }
-    std::size_t unit_hits = 0, wrong = 0, standalone_wrong = 0, any_wrong = 0, sets = 0;
+    struct Scene {
+        int exponent;            ///< e: the scene's size is 2^-e
+        std::vector<int> ratios; ///< k: the small triangle is 2^-k of the scene
+    };
+    const Scene scenes[] = {{0, {60, 100, 200, 300, 340, 400, 500, 540, 600, 700, 800, 900, 1000}},
+                            {440, {60, 100, 200, 220, 240, 260, 300, 400, 500, 540}}};
+    std::size_t unit_hits = 0, wrong = 0, standalone_wrong = 0, any_wrong = 0, configurations = 0;
     std::string first;
-    const int exponents[] = {60, 100, 200, 300, 340, 400, 500, 540, 600, 700, 800, 900, 1000};
     for (const bvh::Isa isa : {bvh::Isa::scalar, bvh::Isa::sse2, bvh::Isa::avx2}) {
         if (!bvh::isa_available(isa)) continue;
-        ++sets;
         bvh::BuildOptions options;
         options.isa = isa;
-        for (const int k : exponents) {
-            const bvh::Triangle<T> small{times_power_of_two(unit.p0, -k), times_power_of_two(unit.p1, -k),
-                                         times_power_of_two(unit.p2, -k)};
-            const bvh::Bvh<bvh::Triangle<T>> tree(std::vector<bvh::Triangle<T>>{far_one, small}, options);
-            REQUIRE(tree.frame_exponent() == 0);
-            for (const auto& ray : rays) {
-                const auto expected = unit.intersect(ray);
-                const bvh::Ray<T> scaled{times_power_of_two(ray.origin, -k), ray.direction, 0, ray.tmax};
-                const auto hit = tree.closest_hit(scaled);
-                const auto alone = small.intersect(scaled);
-                unit_hits += expected.has_value();
-                const auto same = [&](const std::optional<bvh::Hit<T>>& h) {
-                    return expected
-                               ? h && h->t == std::ldexp(expected->t, -k) && h->u == expected->u && h->v == expected->v
-                               : !h || h->t > std::ldexp(T(1), -k + 8);  // a miss, or the far triangle
-                };
-                if (!(same(hit) && (!expected || hit->primitive == 1)) && wrong++ == 0)
-                    first = std::string(bvh::to_string(isa)) + " tree at 2^-" + std::to_string(k) +
-                            (hit ? ": t " + std::to_string(hit->t) : ": miss");
-                standalone_wrong += !(expected ? same(alone) : !alone);
-                bvh::Ray<T> shadow = scaled;
-                shadow.tmax = std::ldexp(T(4), -k);  // past the small triangle, short of the far one
-                any_wrong += tree.any_hit(shadow) != expected.has_value();
+        for (const Scene& scene : scenes) {
+            for (const int k : scene.ratios) {
+                ++configurations;
+                const int e = scene.exponent + k;
+                const bvh::Triangle<T> small{times_power_of_two(unit.p0, -e), times_power_of_two(unit.p1, -e),
+                                             times_power_of_two(unit.p2, -e)};
+                const bvh::Triangle<T> far_scaled{times_power_of_two(far_one.p0, -scene.exponent),
+                                                  times_power_of_two(far_one.p1, -scene.exponent),
+                                                  times_power_of_two(far_one.p2, -scene.exponent)};
+                const bvh::Bvh<bvh::Triangle<T>> tree(std::vector<bvh::Triangle<T>>{far_scaled, small}, options);
+                REQUIRE((tree.frame_exponent() == 0) == (scene.exponent == 0));
+                for (const auto& ray : rays) {
+                    const auto expected = unit.intersect(ray);
+                    const bvh::Ray<T> scaled{times_power_of_two(ray.origin, -e), ray.direction, 0, ray.tmax};
+                    const auto hit = tree.closest_hit(scaled);
+                    const auto alone = small.intersect(scaled);
+                    unit_hits += expected.has_value();
+                    const auto same = [&](const std::optional<bvh::Hit<T>>& h) {
+                        return expected ? h && h->t == std::ldexp(expected->t, -e) && h->u == expected->u &&
+                                              h->v == expected->v
+                                        : !h || h->t > std::ldexp(T(1), -e + 8);  // a miss, or the far triangle
+                    };
+                    if (!(same(hit) && (!expected || hit->primitive == 1)) && wrong++ == 0)
+                        first = std::string(bvh::to_string(isa)) + " tree of size 2^-" +
+                                std::to_string(scene.exponent) + " at 2^-" + std::to_string(k) +
+                                (hit ? ": t " + std::to_string(hit->t) : ": miss");
+                    standalone_wrong += !(expected ? same(alone) : !alone);
+                    bvh::Ray<T> shadow = scaled;
+                    shadow.tmax = std::ldexp(T(4), -e);  // past the small triangle, short of the far one
+                    any_wrong += tree.any_hit(shadow) != expected.has_value();
+                }
             }
         }
     }
-    INFO(unit_hits << " hits at unit size over " << sets << " kernel sets; first wrong: " << first);
-    CHECK(unit_hits * 4 > rays.size() * std::size(exponents) * sets);  // a quarter of the rays or more
+    INFO(unit_hits << " hits at unit size over " << configurations << " configurations; first wrong: " << first);
+    CHECK(unit_hits * 4 > rays.size() * configurations);  // a quarter of the rays or more
     CHECK(wrong == 0);
     CHECK(standalone_wrong == 0);
     CHECK(any_wrong == 0);

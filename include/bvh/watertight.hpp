@@ -135,25 +135,37 @@ struct WatertightRay {
         T by = (at(p1, ky) - origin_y) - opaque(shear_y * bkz);
         T cx = (at(p2, kx) - origin_x) - opaque(shear_x * ckz);
         T cy = (at(p2, ky) - origin_y) - opaque(shear_y * ckz);
-        W u = edge_function(cx, by, cy, bx);
-        W v = edge_function(ax, cy, ay, cx);
-        W w = edge_function(bx, ay, by, ax);
-        W det = (u + v) + w;
-        if constexpr (std::is_same_v<T, double>) {
-            // A tiny projected triangle: its products may have underflowed (see needs_scaling).
-            if (BVH_UNLIKELY(needs_scaling(det))) {
-                scale_up(ax, ay, bx, by, cx, cy);
-                u = edge_function(cx, by, cy, bx), v = edge_function(ax, cy, ay, cx), w = edge_function(bx, ay, by, ax);
-                det = (u + v) + w;
-            }
-        }
+        W u, v, w, det;
+        const auto edge_functions = [&] {
+            u = edge_function(cx, by, cy, bx), v = edge_function(ax, cy, ay, cx), w = edge_function(bx, ay, by, ax);
+            det = (u + v) + w;
+        };
         // Outside when the signs differ; det 0 or NaN is no hit either. One branch, not six:
         // whether a ray passes a triangle is unpredictable, and each short-circuit test was a
         // branch of its own (bunny: 11 % less time per shadow ray, 8 % per incoherent one).
-        const bool negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
-        if ((negative & positive) | !((det > 0) | (det < 0))) return std::nullopt;
+        const auto outside = [&] {
+            const bool negative = (u < 0) | (v < 0) | (w < 0), positive = (u > 0) | (v > 0) | (w > 0);
+            return (negative & positive) | !((det > 0) | (det < 0));
+        };
+        edge_functions();
+        if constexpr (std::is_same_v<T, double>) {
+            // A tiny projected triangle: its products may have underflowed (see needs_scaling).
+            if (BVH_UNLIKELY(needs_scaling(det)) && scale_up(ax, ay, bx, by, cx, cy)) edge_functions();
+        }
+        if (outside()) return std::nullopt;
         const W az = opaque(W(shear_z) * W(akz)), bz = opaque(W(shear_z) * W(bkz)), cz = opaque(W(shear_z) * W(ckz));
-        const W t = ((opaque(u * az) + opaque(v * bz)) + opaque(w * cz)) / det;
+        const auto t_numerator = [&] { return (opaque(u * az) + opaque(v * bz)) + opaque(w * cz); };
+        W numerator = t_numerator();
+        if constexpr (std::is_same_v<T, double>) {
+            // A small triangle close in front: t's numerator may have underflowed (see
+            // needs_scaling_numerator). Scaling changes no sign that had not underflowed.
+            if (BVH_UNLIKELY(needs_scaling_numerator(numerator)) && scale_up(ax, ay, bx, by, cx, cy)) {
+                edge_functions();
+                if (outside()) return std::nullopt;
+                numerator = t_numerator();
+            }
+        }
+        const W t = numerator / det;
         return finish(t, det, v, w, tmax_now, [&] { return Triangle3{p0, p1, p2}; });
     }
 
@@ -166,18 +178,31 @@ struct WatertightRay {
     static constexpr double smallest_unscaled_det = 0x1p-510;
     static BVH_ALWAYS_INLINE bool needs_scaling(double det) { return !(std::abs(det) >= smallest_unscaled_det); }
 
+    /// For double triangles: |t numerator| (det times t) below 2^-900, or zero. In a scene
+    /// stored in a frame (frame.hpp) the ray's direction is scaled with the scene, so a
+    /// triangle far smaller than its scene has small sheared x and y (det) and small z and t
+    /// at once: a sphere of radius 1e-206 in a scene of size 1e-133 was hit at t = 0, its
+    /// numerator flushed to zero although det was above needs_scaling's bound. The pack test
+    /// flags the same lanes, among those that pass the sign test.
+    static constexpr double smallest_unscaled_numerator = 0x1p-900;
+    static BVH_ALWAYS_INLINE bool needs_scaling_numerator(double numerator) {
+        return !(std::abs(numerator) >= smallest_unscaled_numerator);
+    }
+
     /// The sheared x and y of the three vertices times the power of two that brings the largest
-    /// to [1, 2), when it is below 2^-256 (and not zero): exact, so the edge functions are those
-    /// of the same triangle at unit size, bit for bit, and t (whose numerator and det both
-    /// scale by the square) and the barycentrics do not change. A scaled edge function has the
-    /// sign it would have without underflow, an unscaled one that underflowed that sign or zero
-    /// (rounding is monotonic): the two triangles of a shared edge cannot both reject a ray
-    /// through it.
-    static void scale_up(T& ax, T& ay, T& bx, T& by, T& cx, T& cy) {
+    /// to [1, 2), when it is below 1 (and not zero); returns whether it scaled. Exact, so the
+    /// edge functions are those of the same triangle at unit size, bit for bit, and t (whose
+    /// numerator and det both scale by the square) and the barycentrics do not change: a
+    /// triangle whose products did not underflow gets the same bits either way. A scaled edge
+    /// function has the sign it would have without underflow, an unscaled one that underflowed
+    /// that sign or zero (rounding is monotonic): the two triangles of a shared edge cannot
+    /// both reject a ray through it.
+    static bool scale_up(T& ax, T& ay, T& bx, T& by, T& cx, T& cy) {
         const T largest = std::max({std::abs(ax), std::abs(ay), std::abs(bx), std::abs(by), std::abs(cx), std::abs(cy)});
-        if (!(largest > 0 && largest < T(0x1p-256))) return;
+        if (!(largest > 0 && largest < T(1))) return false;
         const T factor = std::ldexp(T(1), -std::ilogb(largest));
         ax *= factor, ay *= factor, bx *= factor, by *= factor, cx *= factor, cy *= factor;
+        return true;
     }
 
     /// The vertices of a triangle, for finish().

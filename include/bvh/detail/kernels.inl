@@ -165,7 +165,8 @@ struct PackRay {
     }
 
     /// The edge functions, determinant and t numerator of the four lanes in double;
-    /// returns the lanes that pass the sign test (and, for double, those of a tiny det: Lanes::scaled).
+    /// returns the lanes that pass the sign test (and, for double, those of a tiny det: Lanes::scaled,
+    /// which also holds candidates of a tiny t numerator).
     struct Lanes {
         alignas(32) double u[4], v[4], w[4], det[4], t[4];
         unsigned scaled = 0;  ///< double only: lanes that hit() tests on the scalar path, scaled up
@@ -203,7 +204,14 @@ struct PackRay {
         }
         if (BVH_LIKELY(candidates == 0)) return 0;
         const D az = shear_z * to_double(akz), bz = shear_z * to_double(bkz), cz = shear_z * to_double(ckz);
-        store(out.t, ((u * az + v * bz) + w * cz) / det);
+        const D numerator = (u * az + v * bz) + w * cz;
+        store(out.t, numerator / det);
+        if constexpr (std::is_same_v<T, double>) {
+            // Candidates whose t numerator may have underflowed (needs_scaling_numerator).
+            constexpr double smallest = WatertightRay<T>::smallest_unscaled_numerator;
+            out.scaled |= candidates & bits(cmp_lt(numerator, splat_as<double, 4>(smallest)) &
+                                            cmp_gt(numerator, splat_as<double, 4>(-smallest)));
+        }
         store(out.det, det);
         store(out.v, v);
         store(out.w, w);
