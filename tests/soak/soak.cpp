@@ -8,7 +8,8 @@
 // Each round makes one scene (a soup, a closed sphere, a grid, a soup with duplicate and
 // degenerate triangles, or a soup around a small closed sphere), float and double in turn,
 // scales it by a random power of ten and moves it off the origin, then checks closest hit, any
-// hit and region queries. Rays from the small sphere's centre must hit it (or a soup triangle
+// hit and region queries, on four tree types built from it and on one built from its triangles
+// shuffled and at another scale, then refitted to it. Rays from the small sphere's centre must hit it (or a soup triangle
 // the reference puts in front). Prints each disagreement with the ray and triangle in hex
 // floats; exits 1 if there was any. The same seed gives the same rounds.
 
@@ -139,13 +140,17 @@ struct Counts {
     std::size_t queries = 0, wrong = 0;
 };
 
+/// The tree checked: built from the scene, or (when `built_from` is given) built from other
+/// triangles and refitted to the scene's.
 template <class Tree, class T>
 void check_tree(const char* tree_name, const SoakScene<T>& scene, const Reference<T>& reference,
                 const std::vector<bvh::Ray<T>>& rays, const std::vector<bvh::Ray<T>>& occlusion_rays,
-                const std::vector<bvh::Aabb<T>>& regions, Wide tolerance, Counts& counts) {
+                const std::vector<bvh::Aabb<T>>& regions, Wide tolerance, Counts& counts,
+                const std::vector<bvh::Triangle<T>>* built_from = nullptr) {
     bvh::BuildOptions options;
     options.threads = 1;
-    const Tree tree(scene.triangles, options);
+    Tree tree(built_from ? *built_from : scene.triangles, options);
+    if (built_from) tree.refit(scene.triangles);
     const auto report = [&](const char* query, const std::string& detail) {
         if (counts.wrong++ < 50) std::printf("WRONG %s, %s tree, %s: %s\n", query, tree_name, scene.name.c_str(), detail.c_str());
     };
@@ -213,6 +218,26 @@ void check_tree(const char* tree_name, const SoakScene<T>& scene, const Referenc
     }
 }
 
+/// What a refitted tree starts from: the scene's triangles shuffled (the topology then fits
+/// none of the final geometry) and moved to another random scale, so that refit has to change
+/// the layout's frame as well as every box.
+template <class T>
+std::vector<bvh::Triangle<T>> refit_start(const std::vector<bvh::Triangle<T>>& triangles, Wide scene_scale,
+                                          Random& random) {
+    constexpr bool is_float = std::is_same_v<T, float>;
+    const double exponent = std::round(random.uniform(is_float ? -30 : -200, is_float ? 30 : 200));
+    const Wide factor = std::pow(Wide(10), Wide(exponent)) / scene_scale;
+    std::vector<bvh::Triangle<T>> start(triangles.size());
+    for (std::size_t i = 0; i < triangles.size(); ++i) {
+        const bvh::Triangle<T>& from = triangles[random.below(std::uint32_t(triangles.size()))];
+        const auto scaled = [&](const bvh::Vec3<T>& p) {
+            return bvh::Vec3<T>(T(Wide(p.x) * factor), T(Wide(p.y) * factor), T(Wide(p.z) * factor));
+        };
+        start[i] = {scaled(from.p0), scaled(from.p1), scaled(from.p2)};
+    }
+    return start;
+}
+
 template <class T>
 void soak_round(Random& random, Counts& counts) {
     const SoakScene<T> scene = random_scene<T>(random);
@@ -247,6 +272,11 @@ void soak_round(Random& random, Counts& counts) {
                                                             regions, tolerance, counts);
     check_tree<bvh::Bvh<Triangle<T>, bvh::MidpointSplit, 2>>("midpoint, leaf 2", scene, reference, rays, occlusion_rays,
                                                              regions, tolerance, counts);
+    // Its own generator, so that the scenes a seed makes are those it made before refit was soaked.
+    Random refit_random(seed + 5);
+    const auto start = refit_start(scene.triangles, bvh_support::coordinate_scale(box), refit_random);
+    check_tree<bvh::Bvh<Triangle<T>>>("default, refitted", scene, reference, rays, occlusion_rays, regions, tolerance,
+                                      counts, &start);
 }
 
 }  // namespace
