@@ -143,3 +143,53 @@ TEMPLATE_TEST_CASE("far: a closed sphere translated by 1e6 stays watertight", "[
         CHECK(misses == 0);
     }
 }
+
+TEST_CASE("far: double triangles far smaller than their distance from the ray are not hit by rays that pass them by",
+          "[robust][far][double]") {
+    // Triangles of size 2^-k at the origin, rays from up to a unit away that pass them at a
+    // tenth of a unit or more. Near k = 53 the sheared vertices lie within a few units in the
+    // last place of each other and edge functions round to zero: two false zeros made such a
+    // ray hit a vertex (about 3 pairs in 1,000 at 2^-54) until WatertightRay::edge_residual.
+    // The control rays, aimed at the triangles' centroids from the same distance, must hit at
+    // sizes where the aim's rounding cannot miss.
+    using T = double;
+    bvh_support::Random random(73);
+    std::size_t passing = 0, false_hits = 0, controls = 0, control_misses = 0, sets = 0;
+    std::string first;
+    for (const bvh::Isa isa : {bvh::Isa::scalar, bvh::Isa::sse2, bvh::Isa::avx2}) {
+        if (!bvh::isa_available(isa)) continue;
+        ++sets;
+        bvh::BuildOptions options;
+        options.isa = isa;
+        for (const int k : {30, 48, 50, 52, 53, 54, 55, 56, 58}) {
+            const double size = std::ldexp(1.0, -k);
+            const auto vertex = [&] {
+                return bvh::Vec3<T>(random.uniform(-size, size), random.uniform(-size, size), random.uniform(-size, size));
+            };
+            std::vector<bvh::Triangle<T>> triangles;
+            for (int i = 0; i < 16; ++i) triangles.push_back({vertex(), vertex(), vertex()});
+            const bvh::Bvh<bvh::Triangle<T>> tree(triangles, options);
+            for (std::size_t r = 0; r < effort(1500); ++r) {
+                const bvh::Vec3<T> origin(random.uniform(-1, 1), random.uniform(-1, 1), random.uniform(-1, 1));
+                const bvh::Vec3<T> aim(random.uniform(-0.5, 0.5), random.uniform(-0.5, 0.5), random.uniform(-0.5, 0.5));
+                if (!(std::abs(aim.x) > 0.1 || std::abs(aim.y) > 0.1 || std::abs(aim.z) > 0.1)) continue;
+                const bvh::Ray<T> ray{origin, aim - origin, 0, 1e30};
+                ++passing;
+                std::size_t hits = tree.closest_hit(ray).has_value() + tree.any_hit(ray);
+                for (const auto& triangle : triangles) hits += triangle.intersect(ray).has_value();
+                if (hits != 0 && false_hits == 0)
+                    first = std::string(bvh::to_string(isa)) + " at 2^-" + std::to_string(k);
+                false_hits += hits;
+                if (k > 40) continue;
+                const auto& target = triangles[r % triangles.size()];
+                const bvh::Vec3<T> centroid = (target.p0 + target.p1 + target.p2) / T(3);
+                ++controls;
+                control_misses += !target.intersect({origin, centroid - origin, 0, 1e30});
+            }
+        }
+    }
+    INFO(passing << " passing rays over " << sets << " kernel sets; first false hit: " << first);
+    CHECK(false_hits == 0);
+    CHECK(controls > 0);
+    CHECK(control_misses == 0);
+}

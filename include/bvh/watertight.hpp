@@ -109,6 +109,20 @@ struct WatertightRay {
         return opaque(double(a) * double(b)) - opaque(double(c) * double(d));
     }
 
+    /// For double coordinates, where edge_function rounded a * b - c * d to zero: the two
+    /// products rounded to the same double, so the exact difference is that of their rounding
+    /// errors, which fma gives exactly (with or without an FMA unit). A false zero let a ray
+    /// through a vertex or edge of a triangle it misses: for a triangle far smaller than its
+    /// distance from the ray's origin (2^-54 of it), the sheared vertices lie within a few
+    /// units in the last place of each other, and two edge functions rounded to zero for rays
+    /// that passed the triangle at half the origin's distance (`make soak`). Exact while the
+    /// products stay above 2^-969 (their errors then do not underflow). Swapping the products
+    /// negates it exactly, as edge_function.
+    static double edge_residual(T a, T b, T c, T d) {
+        const double p = opaque(double(a) * double(b)), q = opaque(double(c) * double(d));
+        return std::fma(double(a), double(b), -p) - std::fma(double(c), double(d), -q);
+    }
+
     /// Hit of triangle (p0, p1, p2) with t in [tmin, tmax], or nothing. Zero-area triangles
     /// never hit. Watertightness comes from a shared edge getting exactly opposite edge
     /// functions in its two triangles (see edge_function). Evaluated in double for float
@@ -138,6 +152,14 @@ struct WatertightRay {
         W u, v, w, det;
         const auto edge_functions = [&] {
             u = edge_function(cx, by, cy, bx), v = edge_function(ax, cy, ay, cx), w = edge_function(bx, ay, by, ax);
+            if constexpr (std::is_same_v<T, double>) {
+                // Rounded to zero maybe falsely (see edge_residual).
+                if (BVH_UNLIKELY((u == 0) | (v == 0) | (w == 0))) {
+                    if (u == 0) u = edge_residual(cx, by, cy, bx);
+                    if (v == 0) v = edge_residual(ax, cy, ay, cx);
+                    if (w == 0) w = edge_residual(bx, ay, by, ax);
+                }
+            }
             det = (u + v) + w;
         };
         // Outside when the signs differ; det 0 or NaN is no hit either. One branch, not six:

@@ -197,7 +197,7 @@ struct PackRay {
         unsigned candidates = bits(and_not(cmp_nonzero(det), signs_differ));
         if constexpr (std::is_same_v<T, double>) {
             // Lanes whose products may have underflowed (WatertightRay::needs_scaling), whatever
-            // their signs say: hit() tests them as the scalar test does, scaled up.
+            // their signs say (det = 0 among them): hit() tests them as the scalar test does.
             constexpr double smallest = WatertightRay<T>::smallest_unscaled_det;
             out.scaled = bits(cmp_lt(det, splat_as<double, 4>(smallest)) & cmp_gt(det, splat_as<double, 4>(-smallest)));
             candidates |= out.scaled;
@@ -207,10 +207,14 @@ struct PackRay {
         const D numerator = (u * az + v * bz) + w * cz;
         store(out.t, numerator / det);
         if constexpr (std::is_same_v<T, double>) {
-            // Candidates whose t numerator may have underflowed (needs_scaling_numerator).
+            // Candidates whose t numerator may have underflowed (needs_scaling_numerator), and
+            // those with an edge function of zero, maybe a false one (edge_residual). A zero
+            // in a lane the others reject stays a rejection after the scalar test's refining.
             constexpr double smallest = WatertightRay<T>::smallest_unscaled_numerator;
-            out.scaled |= candidates & bits(cmp_lt(numerator, splat_as<double, 4>(smallest)) &
-                                            cmp_gt(numerator, splat_as<double, 4>(-smallest)));
+            const auto all_nonzero = cmp_nonzero(u) & cmp_nonzero(v) & cmp_nonzero(w);
+            out.scaled |= candidates & (bits(cmp_lt(numerator, splat_as<double, 4>(smallest)) &
+                                             cmp_gt(numerator, splat_as<double, 4>(-smallest))) |
+                                        ~bits(all_nonzero));
         }
         store(out.det, det);
         store(out.v, v);
