@@ -96,7 +96,11 @@ Wide tolerance_for(Wide scale, Wide ulps = 64) {
     return ulps * Wide(std::numeric_limits<T>::epsilon()) * scale;
 }
 
-/// Brute-force queries over a copy of `triangles` (input order = primitive index).
+/// Brute-force queries over a copy of `triangles` (input order = primitive index). Its
+/// inside test takes Pluecker volumes of vertices relative to the ray origin, products of two
+/// distances that cancel to distance times size: it is reliable for triangles larger than
+/// about 2^-50 of their distance from the ray origin in long double (a triangle 2^-56 of it,
+/// an instance far across a large world, was "hit" with barycentrics of 1e16).
 template <class T>
 class Reference {
 public:
