@@ -1,7 +1,8 @@
 // bvh_soak: random scenes at random scales and offsets, every query of four tree types against
 // the long double brute force (bvh_support::Reference), for as long as asked. The suite's
-// tests fix their scenes; this explores: it found a reference t that had lost 11 digits, and
-// double triangles far smaller than their scene that were hit at t = 0.
+// tests fix their scenes; this explores: it found a reference t that had lost 11 digits,
+// double triangles far smaller than their scene that were hit at t = 0, and double edge
+// functions falsely rounded to zero.
 //
 //   bvh_soak [--seconds S | --rounds N] [--seed K]
 //
@@ -9,7 +10,8 @@
 // degenerate triangles, or a soup around a small closed sphere), float and double in turn,
 // scales it by a random power of ten and moves it off the origin, then checks closest hit, any
 // hit and region queries, on four tree types built from it and on one built from its triangles
-// shuffled and at another scale, then refitted to it. Rays from the small sphere's centre must hit it (or a soup triangle
+// shuffled and at another scale, then refitted to it; then closest and any hit through up to
+// six instances of it under random transforms. Rays from the small sphere's centre must hit it (or a soup triangle
 // the reference puts in front). Prints each disagreement with the ray and triangle in hex
 // floats; exits 1 if there was any. The same seed gives the same rounds.
 
@@ -28,6 +30,7 @@
 
 #include <bvh/bvh.hpp>
 
+#include "bvh_support/instances.hpp"
 #include "bvh_support/reference.hpp"
 #include "bvh_support/robust_scenes.hpp"
 #include "bvh_support/scenes.hpp"
@@ -238,6 +241,46 @@ std::vector<bvh::Triangle<T>> refit_start(const std::vector<bvh::Triangle<T>>& t
     return start;
 }
 
+/// Up to six instances of the scene, centred in object space (the object ray is rounded where
+/// the mesh lies there: docs/precision.md, "Instances"), under random rotations, scales by
+/// 10^[-10, 10] (float) or 10^[-100, 100] (double), mirrors, and translations within ten
+/// instance sizes, judged against the brute force over the world-space triangles.
+template <class T>
+void check_instances(const SoakScene<T>& scene, Random& random, Counts& counts) {
+    constexpr bool is_float = std::is_same_v<T, float>;
+    const bvh::Aabb<T> box = bvh_support::bounds_of(scene.triangles);
+    const bvh::Vec3<T> centre = box.center();
+    std::vector<bvh::Triangle<T>> centred;
+    for (const auto& t : scene.triangles) centred.push_back({t.p0 - centre, t.p1 - centre, t.p2 - centre});
+    bvh_support::World<T> world({centred});
+    const double size = double(bvh_support::coordinate_scale(bvh_support::bounds_of(centred)));
+    // The world's coordinates stay within 10^+-33 (float) or 10^+-280 (double).
+    const double log_size = std::log10(size), limit = is_float ? 33 : 280, range = is_float ? 10 : 100;
+    const double log_scale =
+        std::round(random.uniform(std::max(-range, -limit - log_size), std::min(range, limit - 1 - log_size)));
+    const double scale = std::pow(10.0, log_scale);
+    const double spread = size * scale * std::pow(10.0, random.uniform(0, 1));
+    const std::uint32_t count = 1 + random.below(6);
+    for (std::uint32_t i = 0; i < count; ++i)
+        world.add(0, bvh_support::random_placement<T>(random, spread, scale / 2, scale * 2));
+    bvh::BuildOptions options;
+    options.threads = 1;
+    const bvh_support::TopTree<T> top(world.instances, options);
+    const std::uint32_t seed = random.below(1u << 30);
+    auto rays = bvh_support::rays_from_shell(top.bounds(), bvh_support::effort(400), seed);
+    const auto inside = bvh_support::rays_from_inside(top.bounds(), bvh_support::effort(400), seed + 1);
+    rays.insert(rays.end(), inside.begin(), inside.end());
+    const bvh_support::Agreement agreement = bvh_support::judge_rays(world, top, rays, 64);
+    counts.queries += 2 * agreement.rays;
+    const std::size_t wrong = agreement.wrong_closest + agreement.wrong_any + agreement.wrong_index;
+    if (wrong == 0) return;
+    if (counts.wrong < 50)
+        std::printf("WRONG instances, %s, %u instances scaled by 1e%.0f, spread %.3g: %zu closest, %zu any, %zu ids of %zu rays\n",
+                    scene.name.c_str(), unsigned(count), log_scale, spread, agreement.wrong_closest, agreement.wrong_any,
+                    agreement.wrong_index, agreement.rays);
+    counts.wrong += wrong;
+}
+
 template <class T>
 void soak_round(Random& random, Counts& counts) {
     const SoakScene<T> scene = random_scene<T>(random);
@@ -277,6 +320,8 @@ void soak_round(Random& random, Counts& counts) {
     const auto start = refit_start(scene.triangles, bvh_support::coordinate_scale(box), refit_random);
     check_tree<bvh::Bvh<Triangle<T>>>("default, refitted", scene, reference, rays, occlusion_rays, regions, tolerance,
                                       counts, &start);
+    Random instance_random(seed + 6);
+    check_instances(scene, instance_random, counts);
 }
 
 }  // namespace
