@@ -253,7 +253,8 @@ TEST_CASE("scale: a double triangle far smaller than its scene is hit where its 
     // normal range, and without scaling them up t came out 0 from about 2^-340 and the
     // triangle vanished below about 2^-540. At e = 440 the tree stores the scene in a frame,
     // which scales the rays' directions up with it: t and the sheared z are tiny at once, and
-    // t's numerator underflowed (a hit at t = 0) from about 2^-200 while det was still normal.
+    // with z divided by the direction before the division by det, t's numerator underflowed
+    // (a hit at t = 0) from about 2^-200 while det was still normal.
     using T = double;
     const bvh::Triangle<T> unit{{-1, -1, 0.25}, {1, -1, 0}, {0, 1, -0.25}};
     const bvh::Triangle<T> far_one{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
@@ -315,4 +316,93 @@ TEST_CASE("scale: a double triangle far smaller than its scene is hit where its 
     CHECK(wrong == 0);
     CHECK(standalone_wrong == 0);
     CHECK(any_wrong == 0);
+}
+
+TEST_CASE("scale: a small double triangle seen from just in front of its plane is hit where its unit-size copy is",
+          "[robust][scale][double]") {
+    // The unit triangle in z = 0 and ray origins 2^-g in front of it, all times 2^-k: t is
+    // 2^-(g + k) exactly, and t's numerator (det times that distance) is about 2^-(3k + g),
+    // below double's normal range while det (2^-2k) is not. Without scaling it up, t lost its
+    // low bits from g = 450 (k = 200).
+    using T = double;
+    const bvh::Triangle<T> unit{{-1, -1, 0}, {1, -1, 0}, {0, 1, 0}};
+    const bvh::Triangle<T> far_one{{1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+    constexpr int k = 200;
+    bvh_support::Random random(37);
+    std::size_t hits = 0, wrong = 0, standalone_wrong = 0, sets = 0;
+    std::string first;
+    for (const bvh::Isa isa : {bvh::Isa::scalar, bvh::Isa::sse2, bvh::Isa::avx2}) {
+        if (!bvh::isa_available(isa)) continue;
+        ++sets;
+        bvh::BuildOptions options;
+        options.isa = isa;
+        const bvh::Triangle<T> small{times_power_of_two(unit.p0, -k), times_power_of_two(unit.p1, -k),
+                                     times_power_of_two(unit.p2, -k)};
+        const bvh::Bvh<bvh::Triangle<T>> tree(std::vector<bvh::Triangle<T>>{far_one, small}, options);
+        REQUIRE(tree.frame_exponent() == 0);
+        for (const int g : {300, 450, 500, 600, 700, 790}) {
+            for (std::size_t i = 0; i < effort(200); ++i) {
+                const bvh::Vec3<T> origin(T(random.uniform(-0.3, 0.3)), T(random.uniform(-0.3, 0.3)), -std::ldexp(T(1), -g));
+                const bvh::Vec3<T> direction(T(random.uniform(-0.2, 0.2)), T(random.uniform(-0.2, 0.2)), 1);
+                const auto expected = unit.intersect({origin, direction, 0, std::numeric_limits<T>::infinity()});
+                REQUIRE(expected);
+                ++hits;
+                const bvh::Ray<T> scaled{times_power_of_two(origin, -k), direction, 0, std::numeric_limits<T>::infinity()};
+                const auto same = [&](const std::optional<bvh::Hit<T>>& h) {
+                    return h && h->t == std::ldexp(expected->t, -k) && h->u == expected->u && h->v == expected->v;
+                };
+                const auto hit = tree.closest_hit(scaled);
+                if (!(same(hit) && hit->primitive == 1) && wrong++ == 0)
+                    first = std::string(bvh::to_string(isa)) + " at g = " + std::to_string(g) +
+                            (hit ? ": t " + std::to_string(std::log2(double(hit->t))) : ": miss");
+                standalone_wrong += !same(small.intersect(scaled));
+            }
+        }
+    }
+    INFO(hits << " rays over " << sets << " kernel sets; first wrong (log2 t): " << first);
+    CHECK(hits > 0);
+    CHECK(wrong == 0);
+    CHECK(standalone_wrong == 0);
+}
+
+TEST_CASE("scale: double rays of a tiny direction reach triangles far off, as their unit-size copies do",
+          "[robust][scale][double]") {
+    // Triangles of size 2^250 at 2^250 from the origin (a scene of ordinary size for the
+    // tree's frame), directions of length 2^-300, so t is about 2^550. Scaling the sheared z
+    // by 1 / the direction before dividing by det overflowed t's numerator (about distance^3
+    // / |direction|), and every such triangle was missed: an object ray of a double instance
+    // scaled by 2^298 is such a ray.
+    using T = double;
+    const bvh::Triangle<T> unit{{-1, -1, 1}, {1, -1, 1.25}, {0, 1, 0.75}};
+    constexpr int size = 250, length = -300;
+    bvh_support::Random random(41);
+    std::size_t hits = 0, wrong = 0, standalone_wrong = 0, sets = 0;
+    for (const bvh::Isa isa : {bvh::Isa::scalar, bvh::Isa::sse2, bvh::Isa::avx2}) {
+        if (!bvh::isa_available(isa)) continue;
+        ++sets;
+        bvh::BuildOptions options;
+        options.isa = isa;
+        const bvh::Triangle<T> big{times_power_of_two(unit.p0, size), times_power_of_two(unit.p1, size),
+                                   times_power_of_two(unit.p2, size)};
+        const bvh::Bvh<bvh::Triangle<T>> tree(std::vector<bvh::Triangle<T>>{big}, options);
+        REQUIRE(tree.frame_exponent() == 0);
+        for (std::size_t i = 0; i < effort(500); ++i) {
+            const bvh::Vec3<T> direction(T(random.uniform(-0.5, 0.5)), T(random.uniform(-0.5, 0.5)), 1);
+            const bvh::Ray<T> ray{bvh::Vec3<T>(0), direction, 0, std::numeric_limits<T>::infinity()};
+            const auto expected = unit.intersect(ray);
+            if (!expected) continue;
+            ++hits;
+            const bvh::Ray<T> far{bvh::Vec3<T>(0), times_power_of_two(direction, length), 0,
+                                  std::numeric_limits<T>::infinity()};
+            const auto same = [&](const std::optional<bvh::Hit<T>>& h) {
+                return h && h->t == std::ldexp(expected->t, size - length) && h->u == expected->u && h->v == expected->v;
+            };
+            wrong += !same(tree.closest_hit(far)) || !tree.any_hit(far);
+            standalone_wrong += !same(big.intersect(far));
+        }
+    }
+    INFO(hits << " hits at unit size over " << sets << " kernel sets");
+    CHECK(hits > effort(500) * sets / 4);
+    CHECK(wrong == 0);
+    CHECK(standalone_wrong == 0);
 }

@@ -175,19 +175,21 @@ struct WatertightRay {
             if (BVH_UNLIKELY(needs_scaling(det)) && scale_up(ax, ay, bx, by, cx, cy)) edge_functions();
         }
         if (outside()) return std::nullopt;
-        const W az = opaque(W(shear_z) * W(akz)), bz = opaque(W(shear_z) * W(bkz)), cz = opaque(W(shear_z) * W(ckz));
-        const auto t_numerator = [&] { return (opaque(u * az) + opaque(v * bz)) + opaque(w * cz); };
+        // t = (u az + v bz + w cz) / det with z scaled by shear_z (1 / the direction's largest
+        // component) only after the division: scaled first, a direction far from unit length
+        // (2^-300: an object ray of an instance scaled by 2^298) overflowed the products.
+        const auto t_numerator = [&] { return (opaque(u * W(akz)) + opaque(v * W(bkz))) + opaque(w * W(ckz)); };
         W numerator = t_numerator();
         if constexpr (std::is_same_v<T, double>) {
-            // A small triangle close in front: t's numerator may have underflowed (see
-            // needs_scaling_numerator). Scaling changes no sign that had not underflowed.
+            // A small triangle's plane close to the origin: t's numerator may have
+            // underflowed (see needs_scaling_numerator). Scaling changes no sign that had not underflowed.
             if (BVH_UNLIKELY(needs_scaling_numerator(numerator)) && scale_up(ax, ay, bx, by, cx, cy)) {
                 edge_functions();
                 if (outside()) return std::nullopt;
                 numerator = t_numerator();
             }
         }
-        const W t = numerator / det;
+        const W t = numerator / det * W(shear_z);
         return finish(t, det, v, w, tmax_now, [&] { return Triangle3{p0, p1, p2}; });
     }
 
@@ -200,12 +202,11 @@ struct WatertightRay {
     static constexpr double smallest_unscaled_det = 0x1p-510;
     static BVH_ALWAYS_INLINE bool needs_scaling(double det) { return !(std::abs(det) >= smallest_unscaled_det); }
 
-    /// For double triangles: |t numerator| (det times t) below 2^-900, or zero. In a scene
-    /// stored in a frame (frame.hpp) the ray's direction is scaled with the scene, so a
-    /// triangle far smaller than its scene has small sheared x and y (det) and small z and t
-    /// at once: a sphere of radius 1e-206 in a scene of size 1e-133 was hit at t = 0, its
-    /// numerator flushed to zero although det was above needs_scaling's bound. The pack test
-    /// flags the same lanes, among those that pass the sign test.
+    /// For double triangles: |t numerator| (det times the hit's sheared z distance) below
+    /// 2^-900, or zero: a small triangle whose plane passes very close to the ray's origin has
+    /// products of three coordinates below double's normal range although det is not (size
+    /// 2^-200, origin 2^-700 in front of it: t lost its low bits). The pack test flags the same
+    /// lanes, among those that pass the sign test.
     static constexpr double smallest_unscaled_numerator = 0x1p-900;
     static BVH_ALWAYS_INLINE bool needs_scaling_numerator(double numerator) {
         return !(std::abs(numerator) >= smallest_unscaled_numerator);

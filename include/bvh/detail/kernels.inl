@@ -203,9 +203,8 @@ struct PackRay {
             candidates |= out.scaled;
         }
         if (BVH_LIKELY(candidates == 0)) return 0;
-        const D az = shear_z * to_double(akz), bz = shear_z * to_double(bkz), cz = shear_z * to_double(ckz);
-        const D numerator = (u * az + v * bz) + w * cz;
-        store(out.t, numerator / det);
+        const D numerator = (u * to_double(akz) + v * to_double(bkz)) + w * to_double(ckz);
+        store(out.t, numerator / det * shear_z);  // as WatertightRay::intersect_below
         if constexpr (std::is_same_v<T, double>) {
             // Candidates whose t numerator may have underflowed (needs_scaling_numerator), and
             // those with an edge function of zero, maybe a false one (edge_residual). A zero
