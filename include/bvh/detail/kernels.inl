@@ -165,8 +165,8 @@ struct PackRay {
     }
 
     /// The edge functions, determinant and t numerator of the four lanes in double;
-    /// returns the lanes that pass the sign test (and, for double, those of a tiny det: Lanes::scaled,
-    /// which also holds candidates of a tiny t numerator).
+    /// returns the lanes that pass the sign test (and, for double, those that hit() must test
+    /// on the scalar path: Lanes::scaled).
     struct Lanes {
         alignas(32) double u[4], v[4], w[4], det[4], t[4];
         unsigned scaled = 0;  ///< double only: lanes that hit() tests on the scalar path, scaled up
@@ -198,8 +198,7 @@ struct PackRay {
         if constexpr (std::is_same_v<T, double>) {
             // Lanes whose products may have underflowed (WatertightRay::needs_scaling), whatever
             // their signs say (det = 0 among them): hit() tests them as the scalar test does.
-            constexpr double smallest = WatertightRay<T>::smallest_unscaled_det;
-            out.scaled = bits(cmp_lt(det, splat_as<double, 4>(smallest)) & cmp_gt(det, splat_as<double, 4>(-smallest)));
+            out.scaled = bits(below(det, WatertightRay<T>::smallest_unscaled_det));
             candidates |= out.scaled;
         }
         if (BVH_LIKELY(candidates == 0)) return 0;
@@ -209,16 +208,20 @@ struct PackRay {
             // Candidates whose t numerator may have underflowed (needs_scaling_numerator), and
             // those with an edge function of zero, maybe a false one (edge_residual). A zero
             // in a lane the others reject stays a rejection after the scalar test's refining.
-            constexpr double smallest = WatertightRay<T>::smallest_unscaled_numerator;
             const auto all_nonzero = cmp_nonzero(u) & cmp_nonzero(v) & cmp_nonzero(w);
-            out.scaled |= candidates & (bits(cmp_lt(numerator, splat_as<double, 4>(smallest)) &
-                                             cmp_gt(numerator, splat_as<double, 4>(-smallest))) |
+            out.scaled |= candidates & (bits(below(numerator, WatertightRay<T>::smallest_unscaled_numerator)) |
                                         ~bits(all_nonzero));
         }
         store(out.det, det);
         store(out.v, v);
         store(out.w, w);
         return candidates;
+    }
+
+    /// Lanes of |x| below `bound`: WatertightRay::needs_scaling and needs_scaling_numerator four
+    /// lanes at a time (those also flag NaN, which both paths reject anyway).
+    static BVH_ALWAYS_INLINE auto below(const D& x, double bound) {
+        return cmp_lt(x, splat_as<double, 4>(bound)) & cmp_gt(x, splat_as<double, 4>(-bound));
     }
 
     /// The hit of lane `lane`, after intersect() named it a candidate: the same checks and
